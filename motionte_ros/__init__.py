@@ -1,0 +1,23 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""motionte_ros: temporal encoders for human motion prediction, on a ROS 2 graph."""
+
+import pkgutil
+
+# The generated message module (motionte_ros.msg) is installed beside this
+# file by the CMake build.  Extending the package path lets a source checkout
+# on PYTHONPATH find it there too, so the pure core can be developed without
+# reinstalling after each edit.
+__path__ = pkgutil.extend_path(__path__, __name__)

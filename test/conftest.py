@@ -1,0 +1,27 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Shared test set-up: DDS isolation, CPU threads and fixtures."""
+
+import os
+from pathlib import Path
+
+# Isolate this run's DDS traffic before anything imports rclpy: a domain of
+# its own and localhost-only discovery, so two runs on one machine never
+# hear each other.  Child processes inherit the environment.
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('ROS_LOG_DIR', str(Path(__file__).resolve().parents[1]
+                                         / 'build' / 'ros_log'))
+os.environ.setdefault('MPLBACKEND', 'Agg')

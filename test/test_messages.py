@@ -1,0 +1,138 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Every message type makes a real round trip to a second process over DDS."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from motionte_ros import skeleton  # noqa: E402
+from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures  # noqa: E402
+from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
+from motionte_ros.ros import conversions as conv  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy  # noqa: E402
+from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
+STAMP_NS = 1_765_000_000_123_456_789
+
+
+def _messages(rng):
+    joints = skeleton.JOINT_NAMES
+    positions = rng.normal(size=(len(joints), 3))
+    confidence = rng.uniform(size=len(joints)).astype(np.float32)
+    forecast = conv.ForecastData(
+        stamp_ns=STAMP_NS, frame_id='world', body_id='b7', model_name='h_te',
+        joint_names=joints, frame_period_ns=16_666_667,
+        positions_m=rng.normal(size=(100, 24, 3)).astype(np.float32),
+        uncertainty_m=rng.uniform(size=(100, 24, 3)).astype(np.float32))
+    features = rng.normal(size=100).astype(np.float32)
+    probabilities = rng.dirichlet(np.ones(5)).astype(np.float32)
+    labels = ('walking', 'running', 'jumping', 'dancing', 'cartwheel')
+    return {
+        Skeleton: (conv.skeleton_to_msg(STAMP_NS, 'world', 'b7', joints, positions,
+                                        confidence), (positions, confidence)),
+        MotionForecast: (conv.forecast_to_msg(forecast), forecast),
+        MotionFeatures: (conv.features_to_msg(STAMP_NS, 'world', 'b7', 'bottleneck',
+                                              features), features),
+        ActionEstimate: (conv.action_to_msg(STAMP_NS, 'world', 'b7', labels, probabilities),
+                         (labels, probabilities)),
+        ForecastError: (conv.forecast_error_to_msg(STAMP_NS, 'world', 'b7', 'h_te',
+                                                   [80, 160, 320], [10.5, 20.25, 40.0],
+                                                   [3, 2, 1]), None),
+    }
+
+
+def _check(msg_type, received, expected):
+    if msg_type is Skeleton:
+        frame = conv.skeleton_from_msg(received)
+        assert frame.stamp_ns == STAMP_NS and frame.frame_id == 'world'
+        assert frame.body_id == 'b7' and frame.joint_names == skeleton.JOINT_NAMES
+        np.testing.assert_array_equal(frame.positions_m, expected[0])
+        np.testing.assert_array_equal(frame.confidence, expected[1])
+    elif msg_type is MotionForecast:
+        data = conv.forecast_from_msg(received)
+        assert data.stamp_ns == expected.stamp_ns
+        assert data.frame_period_ns == expected.frame_period_ns
+        assert data.joint_names == expected.joint_names and data.model_name == 'h_te'
+        np.testing.assert_array_equal(data.positions_m, expected.positions_m)
+        np.testing.assert_array_equal(data.uncertainty_m, expected.uncertainty_m)
+        assert data.frame_stamps_ns()[0] == STAMP_NS + 16_666_667
+    elif msg_type is MotionFeatures:
+        stamp_ns, body_id, layer, values = conv.features_from_msg(received)
+        assert (stamp_ns, body_id, layer) == (STAMP_NS, 'b7', 'bottleneck')
+        np.testing.assert_array_equal(values, expected)
+    elif msg_type is ActionEstimate:
+        stamp_ns, body_id, label, confidence, labels, probabilities = \
+            conv.action_from_msg(received)
+        assert labels == expected[0]
+        np.testing.assert_array_equal(probabilities, expected[1])
+        assert label == expected[0][int(np.argmax(expected[1]))]
+        assert confidence == pytest.approx(float(np.max(expected[1])))
+    elif msg_type is ForecastError:
+        body_id, horizons, errors, counts = conv.forecast_error_from_msg(received)
+        assert body_id == 'b7'
+        np.testing.assert_array_equal(horizons, [80, 160, 320])
+        np.testing.assert_array_equal(errors, np.float32([10.5, 20.25, 40.0]))
+        np.testing.assert_array_equal(counts, [3, 2, 1])
+
+
+def test_every_message_round_trips_through_a_second_process(tmp_path):
+    messages = _messages(np.random.default_rng(0))
+    with node_process([HERE / 'echo_process.py'], tmp_path / 'echo.log'), \
+            ros_context() as context:
+        node = rclpy.create_node('message_test', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        received = {}
+        publishers = {}
+        for msg_type in messages:
+            name = msg_type.__name__
+            publishers[msg_type] = node.create_publisher(msg_type, f'echo_in/{name}', QOS)
+            node.create_subscription(
+                msg_type, f'echo_out/{name}',
+                lambda msg, t=msg_type: received.setdefault(t, msg), QOS)
+        # Publish until the echo process has matched every publisher and answered.
+        assert spin_until(executor, lambda: all(
+            p.get_subscription_count() > 0 for p in publishers.values()), 30.0), \
+            'the echo process never subscribed'
+        for msg_type, (msg, _) in messages.items():
+            publishers[msg_type].publish(msg)
+        assert spin_until(executor, lambda: len(received) == len(messages), 30.0), \
+            f'no echo for {set(messages) - set(received)}'
+        for msg_type, (_, expected) in messages.items():
+            _check(msg_type, received[msg_type], expected)
+        executor.shutdown()
+        node.destroy_node()
+
+
+def test_forecast_from_msg_rejects_inconsistent_sizes():
+    msg = MotionForecast(joint_names=['a', 'b'], num_frames=3)
+    msg.positions = conv._float32_field(np.zeros(17))
+    with pytest.raises(ValueError, match='expected num_frames x joints x 3 = 18'):
+        conv.forecast_from_msg(msg)
+
+
+def test_float32_fill_uses_the_fast_path():
+    # array.array('f') is what the generated setter accepts without per-element checks.
+    msg = MotionForecast()
+    values = np.arange(7200, dtype=np.float32)
+    msg.positions = conv._float32_field(values)
+    np.testing.assert_array_equal(np.frombuffer(msg.positions, dtype=np.float32), values)
