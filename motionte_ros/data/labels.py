@@ -51,6 +51,9 @@ _EXPMAP_FOLDERS = {
     'directing_traffic': 'directing_traffic', 'soccer': 'soccer', 'washwindow': 'washwindow',
 }
 
+# Human3.6M actions: only the walks are one of the classes.
+_H36M_WALKS = ('walking', 'walkingdog', 'walkingtogether', 'walktogether')
+
 _DEEPMIMIC_CLIPS = {
     'walk': 'walking', 'run': 'running', 'jump': 'jumping', 'cartwheel': 'cartwheel',
     'dance_a': 'dancing', 'dance_b': 'dancing',
@@ -80,6 +83,11 @@ def action_from_deepmimic_clip(clip: str) -> str:
     """Map a DeepMimic clip name ('walk', 'humanoid3d_walk') to a class name or OTHER."""
     name = clip.lower().removeprefix('humanoid3d_')
     return _DEEPMIMIC_CLIPS.get(name, OTHER)
+
+
+def action_from_h36m_action(action: str) -> str:
+    """Map a Human3.6M action name ('walkingdog', 'eating') to a class name or OTHER."""
+    return 'walking' if action.lower() in _H36M_WALKS else OTHER
 
 
 def class_index(action: str) -> int:

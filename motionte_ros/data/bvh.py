@@ -1,0 +1,345 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+BVH files, and the CMU BVH conversions retargeted onto the standard body.
+
+The channel order comes from the file (CMU: root Xposition Yposition
+Zposition Zrotation Yrotation Xrotation, joints Zrotation Yrotation
+Xrotation, i.e. R = Rz @ Ry @ Rx).  CMU conversion traps handled here: the
+first frame is a T-pose added by the converter (dropped by default), the
+header's Frame Time is always 1/120 s (the true rate comes from an argument
+or the CMU index), and the thorax and wrist joints have zero offsets (the
+retargeting onto the standard body puts those bones back).
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, Optional, Tuple
+
+from motionte_ros import kinematics
+from motionte_ros.data import cmu_body
+from motionte_ros.data import cmu_index
+from motionte_ros.data import labels
+from motionte_ros.data.recording import MotionFileError, Recording
+import numpy as np
+
+_POSITION_CHANNELS = ('Xposition', 'Yposition', 'Zposition')
+_ROTATION_CHANNELS = ('Xrotation', 'Yrotation', 'Zrotation')
+
+
+@dataclass(frozen=True)
+class BvhSkeleton:
+    """The HIERARCHY of a BVH file; offsets in file units."""
+
+    source: str
+    names: Tuple[str, ...]                 # joints, parents before children
+    parents: Tuple[int, ...]               # -1 for the root
+    offsets: np.ndarray                    # (J, 3)
+    channels: Tuple[Tuple[str, ...], ...]  # per joint, in file order
+    end_sites: Dict[int, np.ndarray]       # joint index -> (3,) end-site offset
+
+    @property
+    def num_channels(self) -> int:
+        """Return the number of values per frame."""
+        return sum(len(c) for c in self.channels)
+
+
+@dataclass(frozen=True)
+class BvhMotion:
+    """A parsed BVH file: its skeleton and every frame as stored."""
+
+    skeleton: BvhSkeleton
+    values: np.ndarray          # (F, C) channel values, file units and degrees
+    header_frame_time_s: float  # as written; not trusted for CMU files
+
+
+def _tokens_with_lines(lines):
+    for number, raw in enumerate(lines, start=1):
+        for token in raw.split():
+            yield number, token
+
+
+def _parse_hierarchy(path, lines) -> Tuple[BvhSkeleton, int]:
+    """Parse lines up to MOTION; return the skeleton and the index of the MOTION line."""
+    motion_line = next((i for i, line in enumerate(lines) if line.strip() == 'MOTION'), None)
+    if motion_line is None:
+        raise MotionFileError(path, None, 'missing MOTION section')
+    tokens = list(_tokens_with_lines(lines[:motion_line]))
+    if not tokens or tokens[0][1] != 'HIERARCHY':
+        raise MotionFileError(path, tokens[0][0] if tokens else 1, 'expected HIERARCHY')
+    names, parents, offsets, channels, end_sites = [], [], [], [], {}
+    stack = []          # indices of open joints; -2 marks an open End Site
+    pending = None      # (name, line) of a ROOT/JOINT awaiting '{'
+    pos = 1
+
+    def take(count, what):
+        nonlocal pos
+        if pos + count > len(tokens):
+            raise MotionFileError(path, tokens[-1][0], f'{what}: file ends early')
+        chunk = tokens[pos:pos + count]
+        pos += count
+        return chunk
+
+    def numbers(chunk, what):
+        try:
+            return [float(t) for _, t in chunk]
+        except ValueError:
+            raise MotionFileError(path, chunk[0][0], f'{what}: expected numbers, got '
+                                                     f'{" ".join(t for _, t in chunk)!r}')
+
+    while pos < len(tokens):
+        line, token = tokens[pos]
+        pos += 1
+        if token in ('ROOT', 'JOINT'):
+            if (token == 'ROOT') != (not names):
+                raise MotionFileError(path, line, f'unexpected {token}')
+            ((_, name),) = take(1, token)
+            pending = (name, line)
+        elif token == 'End':
+            (_, site) = take(1, 'End Site')[0]
+            if site != 'Site' or not stack or stack[-1] < 0:
+                raise MotionFileError(path, line, "expected 'End Site' inside a joint")
+            pending = ('', line)
+        elif token == '{':
+            if pending is None:
+                raise MotionFileError(path, line, "unexpected '{'")
+            if pending[0]:
+                names.append(pending[0])
+                parents.append(stack[-1] if stack else -1)
+                offsets.append(None)
+                channels.append(None)
+                stack.append(len(names) - 1)
+            else:
+                stack.append(-2 - stack[-1])  # remember the owner joint, negative
+            pending = None
+        elif token == '}':
+            if not stack:
+                raise MotionFileError(path, line, "unbalanced '}'")
+            stack.pop()
+        elif token == 'OFFSET':
+            if not stack:
+                raise MotionFileError(path, line, 'OFFSET outside a joint')
+            values = numbers(take(3, 'OFFSET'), 'OFFSET')
+            if stack[-1] >= 0:
+                offsets[stack[-1]] = values
+            else:
+                end_sites[-2 - stack[-1]] = np.array(values)
+        elif token == 'CHANNELS':
+            if not stack or stack[-1] < 0:
+                raise MotionFileError(path, line, 'CHANNELS outside a joint')
+            ((_, count_text),) = take(1, 'CHANNELS')
+            if not count_text.isdigit():
+                raise MotionFileError(path, line, f'CHANNELS: expected a count, got '
+                                                  f'{count_text!r}')
+            chunk = take(int(count_text), 'CHANNELS')
+            names_ = tuple(t for _, t in chunk)
+            bad = [c for c in names_ if c not in _POSITION_CHANNELS + _ROTATION_CHANNELS]
+            if bad:
+                raise MotionFileError(path, line, f'unknown channels {bad}')
+            channels[stack[-1]] = names_
+        else:
+            raise MotionFileError(path, line, f'unexpected token {token!r} in HIERARCHY')
+    if stack:
+        raise MotionFileError(path, motion_line + 1, "expected '}' before MOTION")
+    if not names:
+        raise MotionFileError(path, motion_line + 1, 'HIERARCHY defines no joints')
+    for name, offset, chans in zip(names, offsets, channels):
+        if offset is None:
+            raise MotionFileError(path, None, f'joint {name} has no OFFSET')
+    skeleton = BvhSkeleton(str(path), tuple(names), tuple(parents), np.array(offsets),
+                           tuple(c or () for c in channels), end_sites)
+    return skeleton, motion_line
+
+
+def read_bvh_motion(path) -> BvhMotion:
+    """Parse any BVH file; raise MotionFileError naming the line on bad input."""
+    path = Path(path)
+    try:
+        lines = path.read_text(errors='replace').splitlines()
+    except OSError as e:
+        raise MotionFileError(path, None, f'cannot read BVH file ({e})')
+    skeleton, motion_line = _parse_hierarchy(path, lines)
+    last = min(motion_line + 3, len(lines))
+    header = [(i, lines[i].strip()) for i in range(motion_line + 1, last)]
+    if len(header) < 2 or not header[0][1].startswith('Frames:') \
+            or not header[1][1].startswith('Frame Time:'):
+        raise MotionFileError(path, motion_line + 2, "expected 'Frames: N' and "
+                                                     "'Frame Time: T' after MOTION")
+    try:
+        num_frames = int(header[0][1].split(':', 1)[1])
+        frame_time_s = float(header[1][1].split(':', 1)[1])
+    except ValueError:
+        raise MotionFileError(path, motion_line + 2, 'expected a frame count and a frame time')
+    first = motion_line + 3
+    rows = [line for line in lines[first:] if line.strip()]
+    num_channels = skeleton.num_channels
+    if len(rows) < num_frames:
+        raise MotionFileError(path, len(lines), f'header says {num_frames} frames, file has '
+                                                f'{len(rows)} (truncated file?)')
+    try:
+        values = np.array(' '.join(rows[:num_frames]).split(), dtype=np.float64)
+    except ValueError:
+        values = None
+    if values is None or values.size != num_frames * num_channels:
+        _find_bad_row(path, lines, first, num_frames, num_channels)
+    values = values.reshape(num_frames, num_channels)
+    if not np.all(np.isfinite(values)):
+        bad = int(np.argwhere(~np.isfinite(values))[0, 0])
+        _find_bad_row(path, lines, first, bad + 1, num_channels, finite=True)
+    return BvhMotion(skeleton, values, frame_time_s)
+
+
+def _find_bad_row(path, lines, first, num_frames, num_channels, finite=False):
+    frame = 0
+    for i in range(first, len(lines)):
+        parts = lines[i].split()
+        if not parts:
+            continue
+        if len(parts) != num_channels:
+            raise MotionFileError(path, i + 1, f'frame {frame + 1}: expected {num_channels} '
+                                               f'values, got {len(parts)}')
+        try:
+            row = [float(p) for p in parts]
+        except ValueError:
+            raise MotionFileError(path, i + 1, f'frame {frame + 1}: expected numbers')
+        if finite and not np.all(np.isfinite(row)):
+            raise MotionFileError(path, i + 1, f'frame {frame + 1}: non-finite value')
+        frame += 1
+        if frame == num_frames:
+            break
+    raise MotionFileError(path, len(lines), f'expected {num_frames} frames of {num_channels} '
+                                            f'values')
+
+
+def local_rotations(motion: BvhMotion) -> Tuple[np.ndarray, np.ndarray]:
+    """Root positions (F, 3) in file units and local rotations (F, J, 3, 3)."""
+    skeleton = motion.skeleton
+    num_frames = motion.values.shape[0]
+    root_positions = np.zeros((num_frames, 3))
+    rotations = np.tile(np.eye(3), (num_frames, len(skeleton.names), 1, 1))
+    column = 0
+    for j, chans in enumerate(skeleton.channels):
+        block = motion.values[:, column:column + len(chans)]
+        column += len(chans)
+        rot_order = ''.join(c[0] for c in chans if c in _ROTATION_CHANNELS)
+        rot_columns = [k for k, c in enumerate(chans) if c in _ROTATION_CHANNELS]
+        if rot_order:
+            # Intrinsic rotations in channel order: 'ZYX' means R = Rz @ Ry @ Rx.
+            padded = np.zeros((num_frames, 3))
+            padded[:, :len(rot_order)] = block[:, rot_columns]
+            order = rot_order + ''.join(a for a in 'XYZ' if a not in rot_order)
+            if len(set(rot_order)) == len(rot_order):
+                rotations[:, j] = kinematics.euler_to_matrix(padded, order)
+            else:
+                for k, axis in enumerate(rot_order):
+                    angles = np.zeros((num_frames, 3))
+                    angles[:, 0] = block[:, rot_columns[k]]
+                    rest = ''.join(a for a in 'XYZ' if a != axis)
+                    rotations[:, j] = rotations[:, j] @ kinematics.euler_to_matrix(
+                        angles, axis + rest)
+        if skeleton.parents[j] < 0:
+            for k, c in enumerate(chans):
+                if c in _POSITION_CHANNELS:
+                    root_positions[:, _POSITION_CHANNELS.index(c)] = block[:, k]
+    return root_positions, rotations
+
+
+def forward_kinematics(motion: BvhMotion) -> Tuple[np.ndarray, np.ndarray]:
+    """Joint positions (F, J, 3) in file units and global rotations (F, J, 3, 3)."""
+    root_positions, rotations = local_rotations(motion)
+    skeleton = motion.skeleton
+    return kinematics.forward_kinematics(skeleton.parents, skeleton.offsets, rotations,
+                                         root_positions)
+
+
+def _check_cmu(skeleton: BvhSkeleton):
+    unknown = [n for n in skeleton.names if n not in cmu_body.BVH_JOINT_TO_ASF_BONE]
+    if unknown:
+        raise MotionFileError(skeleton.source, None, f'not a CMU BVH: unknown joints '
+                                                     f'{unknown}')
+    missing = sorted(set(cmu_body.BVH_JOINT_TO_ASF_BONE) - set(skeleton.names))
+    if missing:
+        raise MotionFileError(skeleton.source, None, f'not a CMU BVH: missing joints '
+                                                     f'{missing}')
+
+
+def own_skeleton_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_M
+                           ) -> np.ndarray:
+    """
+    Plain FK on a CMU BVH's own skeleton, (F, 31, 3) metres, standard frame.
+
+    Point k is the end of ASF bone cmu_body.OWN_POINT_NAMES[k], i.e. the
+    position of a child of the BVH joint carrying that bone (or its end site);
+    point 0 is the root.  Zero-offset joints make thorax and wrist vanish.
+    """
+    skeleton = motion.skeleton
+    _check_cmu(skeleton)
+    positions, rotations = forward_kinematics(motion)
+    ends = {'root': positions[:, 0]}
+    for j, name in enumerate(skeleton.names[1:], start=1):
+        bone = cmu_body.BVH_JOINT_TO_ASF_BONE[name]
+        children = [k for k, p in enumerate(skeleton.parents) if p == j]
+        if children:
+            ends[bone] = positions[:, children[0]]
+        elif j in skeleton.end_sites:
+            ends[bone] = positions[:, j] + rotations[:, j] @ skeleton.end_sites[j]
+        else:
+            ends[bone] = positions[:, j]
+    points = np.stack([ends[n] for n in cmu_body.OWN_POINT_NAMES], axis=1)  # (F, 31, 3)
+    return cmu_body.cmu_points_to_standard(points * unit_m)
+
+
+def retargeted_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_M) -> np.ndarray:
+    """Retarget CMU BVH frames onto the standard body, (F, 24, 3) metres, standard frame."""
+    skeleton = motion.skeleton
+    _check_cmu(skeleton)
+    root_positions, local = local_rotations(motion)
+    global_rotations = kinematics.local_to_global(skeleton.parents, local)
+    bones = {cmu_body.BVH_JOINT_TO_ASF_BONE[n]: global_rotations[:, j]
+             for j, n in enumerate(skeleton.names)}
+    return cmu_body.retarget_cmu(bones, (root_positions + skeleton.offsets[0]) * unit_m)
+
+
+def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = None,
+             drop_first_frame: bool = True, unit_m: float = cmu_body.CMU_UNIT_M) -> Recording:
+    """
+    Read a CMU BVH conversion retargeted onto the standard body.
+
+    `fps` defaults to the CMU index (never the header); with neither, a
+    MotionFileError asks for it.  The converter's T-pose first frame is
+    dropped unless `drop_first_frame` is False.
+    """
+    path = Path(path)
+    motion = read_bvh_motion(path)
+    index_fps, index_description = cmu_index.trial_info(path)
+    if fps is None:
+        if index_fps is None:
+            raise MotionFileError(path, None, 'frame rate unknown: the CMU index has no entry '
+                                              'and BVH headers are not trusted; pass fps=')
+        fps = index_fps
+    if drop_first_frame:
+        if motion.values.shape[0] < 2:
+            raise MotionFileError(path, None, 'expected a T-pose frame and at least one more')
+        motion = BvhMotion(motion.skeleton, motion.values[1:], motion.header_frame_time_s)
+    description = index_description if description is None else description
+    try:
+        subject, trial = cmu_index.trial_ids(path)
+        name = f'cmu/{subject}_{trial}'
+    except ValueError:
+        subject, name = path.stem.split('_')[0], f'cmu/{path.stem}'
+    return Recording(name=name, positions_m=retargeted_positions(motion, unit_m),
+                     fps=float(fps), subject=subject,
+                     action=labels.action_from_cmu_description(description),
+                     source=str(path), description=description)

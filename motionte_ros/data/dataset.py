@@ -1,0 +1,360 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The CMU training data: trials read, resampled, normalised, split and cached.
+
+`build_dataset(DataConfig(...))` reads every CMU AMC and BVH trial listed in
+INDEX.tsv, keeps one copy of each (subject, trial), resamples to `fps`,
+removes the root and the trial's mean pose, assigns each subject to one
+split and caches the result under `cache_dir`, keyed by a fingerprint of
+the config, the source files and this module's format version.
+"""
+
+from collections import Counter
+from dataclasses import dataclass
+import hashlib
+import json
+import os
+from pathlib import Path
+import shutil
+import tempfile
+from typing import Dict, List, Optional, Tuple
+
+from motionte_ros.config import to_dict
+from motionte_ros.data import cmu_index
+from motionte_ros.data import labels
+from motionte_ros.data import preprocess
+from motionte_ros.data.asf_amc import read_asf_amc
+from motionte_ros.data.bvh import read_bvh
+from motionte_ros.data.windows import make_window_set, WindowSet
+import numpy as np
+from tqdm import tqdm
+
+SPLITS = ('train', 'val', 'test')
+SHORT_TRIAL_POLICIES = ('drop', 'shorter_output', 'keep')
+# Bump when the cached arrays would change for the same config and files.
+CACHE_VERSION = 1
+_REPO = Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """Which CMU trials to use, how to window them and how to split them."""
+
+    # Folder holding cmu/INDEX.tsv; '' = $MOTIONTE_DATA, else ../shared/data beside the repo.
+    data_root: str = ''
+    # Frame rate of every recording after resampling (the paper: 60 Hz).
+    fps: float = 60.0
+    # Δt: frames in an input window and in the target window that follows it.
+    input_frames: int = 100
+    output_frames: int = 100
+    # Frames between the starts of consecutive windows of one recording.
+    stride_frames: int = 10
+    # Source formats, in order of preference when a trial exists in several.
+    formats: Tuple[str, ...] = ('amc', 'bvh')
+    # Subjects held out (a subject is never in two splits).  Test {05, 09, 131}:
+    # walking and 17 dance trials (05), running (09, one 71-frame trial at 60 Hz,
+    # too short for any window), jumping (131 hop); 21% of the raw frames, 24% of
+    # those in trials long enough for a window pair.  Only subject 49 has a
+    # running trial that fits a window (49_04, with short_trials='shorter_output'),
+    # but it alone is 26% of the frames and holds every cartwheel, so it trains.
+    # Val {35}: 23 walks (17 fit a window pair) and 10 runs (none fit), 13%.
+    val_subjects: Tuple[str, ...] = ('35',)
+    test_subjects: Tuple[str, ...] = ('05', '09', '131')
+    # Trials shorter than input_frames + output_frames (3.3 s at 60 Hz: most CMU
+    # walks and every run here): 'drop' them; keep those at least input_frames
+    # + min_output_frames long ('shorter_output', for evaluation with
+    # windows(split, output_frames=k)); or 'keep' them all (inspection only).
+    short_trials: str = 'drop'
+    min_output_frames: int = 25
+    # ASF for AMC trials whose subject has none (subject 03), relative to cmu/.
+    fallback_asf: str = 'asfamc/07/07.asf'
+    # '' = $MOTIONTE_CACHE, else .cache/motionte relative to the working directory.
+    cache_dir: str = ''
+
+    def __post_init__(self):
+        """Reject inconsistent settings where the config is made."""
+        if self.short_trials not in SHORT_TRIAL_POLICIES:
+            raise ValueError(f'short_trials must be one of {SHORT_TRIAL_POLICIES}, '
+                             f'got {self.short_trials!r}')
+        overlap = set(self.val_subjects) & set(self.test_subjects)
+        if overlap:
+            raise ValueError(f'subjects {sorted(overlap)} are in both val and test')
+        bad = [f for f in self.formats if f not in ('amc', 'bvh')]
+        if bad or not self.formats:
+            raise ValueError(f"formats must be some of ('amc', 'bvh'), got {self.formats}")
+        if not (self.fps > 0 and self.input_frames > 0 and self.output_frames > 0
+                and self.stride_frames > 0 and 0 < self.min_output_frames):
+            raise ValueError('fps, input_frames, output_frames, stride_frames and '
+                             'min_output_frames must be positive')
+
+
+def resolve_data_root(config: DataConfig) -> Path:
+    """Return the data folder: the config's, $MOTIONTE_DATA, or ../shared/data."""
+    if config.data_root:
+        return Path(config.data_root)
+    if os.environ.get('MOTIONTE_DATA'):
+        return Path(os.environ['MOTIONTE_DATA'])
+    return _REPO.parent / 'shared' / 'data'
+
+
+def resolve_cache_dir(config: DataConfig) -> Path:
+    """Return the cache folder: the config's, $MOTIONTE_CACHE, or .cache/motionte."""
+    if config.cache_dir:
+        return Path(config.cache_dir)
+    return Path(os.environ.get('MOTIONTE_CACHE') or '.cache/motionte')
+
+
+@dataclass(frozen=True)
+class NormalizedRecording:
+    """One trial at the dataset's rate, root removed and its mean pose subtracted."""
+
+    name: str                # e.g. 'cmu/07_03'
+    subject: str
+    action: str              # labels.CLASS_NAMES entry or labels.OTHER
+    split: str               # 'train', 'val' or 'test'
+    positions_m: np.ndarray  # (F, 24, 3) float32, normalised
+    root_m: np.ndarray       # (F, 3) float32 pelvis positions, metres
+    mean_pose_m: np.ndarray  # (24, 3) float32 mean of the root-removed poses
+    fps: float
+    source: str = ''
+
+    @property
+    def num_frames(self) -> int:
+        """Return the number of frames."""
+        return int(self.positions_m.shape[0])
+
+    def absolute_positions_m(self) -> np.ndarray:
+        """Undo the normalisation: (F, 24, 3) metres with the root translation."""
+        return preprocess.denormalize(self.positions_m, self.root_m, self.mean_pose_m)
+
+
+@dataclass(frozen=True)
+class _Source:
+    file: Path
+    fmt: str
+    subject: str
+    trial: str
+    source_frames: int
+    fps: float
+    description: str
+    asf: Optional[Path]
+
+
+def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
+    """
+    List one source file per (subject, trial) from INDEX.tsv, and the copies skipped.
+
+    Of several copies the longest wins (07_12.bvh over the trimmed AMC); on a
+    tie the format listed first in `config.formats`.
+    """
+    cmu = resolve_data_root(config) / 'cmu'
+    index_path = cmu / cmu_index.INDEX_FILE
+    if not index_path.is_file():
+        raise FileNotFoundError(f'no CMU index at {index_path}; set data_root or '
+                                f'$MOTIONTE_DATA')
+    best: Dict[Tuple[str, str], _Source] = {}
+    skipped = []
+    for entry in cmu_index.load_index(index_path).values():
+        if entry.file_format not in config.formats or not entry.valid:
+            continue
+        frames = entry.frames - (1 if entry.file_format == 'bvh' else 0)  # the T-pose
+        asf = None
+        if entry.file_format == 'amc':
+            asf = cmu / (entry.asf if entry.asf and entry.asf != 'MISSING'
+                         else config.fallback_asf)
+        source = _Source(cmu / entry.file, entry.file_format, entry.subject, entry.trial, frames,
+                         entry.fps or 120.0, entry.description, asf)
+        key = (entry.subject, entry.trial)
+        old = best.get(key)
+        rank = (lambda s: (s.source_frames, -config.formats.index(s.fmt)))
+        if old is None or rank(source) > rank(old):
+            if old is not None:
+                skipped.append(str(old.file.relative_to(cmu)))
+            best[key] = source
+        else:
+            skipped.append(str(source.file.relative_to(cmu)))
+    sources = sorted(best.values(), key=lambda s: (s.subject, s.trial))
+    return sources, sorted(skipped)
+
+
+def _fingerprint(config: DataConfig, sources: List[_Source]) -> str:
+    digest = hashlib.sha256()
+    settings = to_dict(config)
+    for key in ('data_root', 'cache_dir'):
+        settings.pop(key)
+    digest.update(json.dumps({'config': settings, 'version': CACHE_VERSION},
+                             sort_keys=True).encode())
+    files = sorted({s.file for s in sources} | {s.asf for s in sources if s.asf})
+    for path in files:
+        digest.update(path.name.encode())
+        with path.open('rb') as f:
+            digest.update(hashlib.blake2b(f.read(), digest_size=16).digest())
+    return digest.hexdigest()[:20]
+
+
+def _split_of(config: DataConfig, subject: str) -> str:
+    if subject in config.test_subjects:
+        return 'test'
+    if subject in config.val_subjects:
+        return 'val'
+    return 'train'
+
+
+class Dataset:
+    """Normalised recordings of all splits, their window pairs and a summary."""
+
+    def __init__(self, config: DataConfig, fingerprint: str, frames: np.ndarray,
+                 root_m: np.ndarray, mean_poses_m: np.ndarray, meta: dict):
+        """Wrap cached arrays; use build_dataset() to make one."""
+        self.config = config
+        self.fingerprint = fingerprint
+        self.frames = frames                   # (T, 24, 3) float32, all recordings
+        self.meta = meta
+        records = meta['recordings']
+        self.offsets = np.array([r['offset'] for r in records], dtype=np.int64)  # (R,)
+        self.lengths = np.array([r['frames'] for r in records], dtype=np.int64)  # (R,)
+        self.recordings: Tuple[NormalizedRecording, ...] = tuple(
+            NormalizedRecording(
+                name=r['name'], subject=r['subject'], action=r['action'], split=r['split'],
+                positions_m=frames[r['offset']:r['offset'] + r['frames']],
+                root_m=root_m[r['offset']:r['offset'] + r['frames']],
+                mean_pose_m=mean_poses_m[i], fps=config.fps, source=r['source'])
+            for i, r in enumerate(records))
+
+    def windows(self, split: str, output_frames: Optional[int] = None,
+                stride_frames: Optional[int] = None) -> WindowSet:
+        """
+        Window pairs of one split ('train', 'val', 'test').
+
+        `output_frames` defaults to the config's; a shorter one also cuts
+        windows from short trials kept by short_trials='shorter_output'.
+        """
+        if split not in SPLITS:
+            raise ValueError(f'split must be one of {SPLITS}, got {split!r}')
+        output = self.config.output_frames if output_frames is None else int(output_frames)
+        selected = [i for i, r in enumerate(self.recordings) if r.split == split]
+        return make_window_set(
+            self.frames, self.offsets, self.lengths,
+            [labels.class_index(r.action) for r in self.recordings], selected,
+            self.config.input_frames, output, stride_frames or self.config.stride_frames)
+
+    def summary(self) -> dict:
+        """Per split: recordings, frames, hours, windows, actions and the trials lost."""
+        cfg = self.config
+        need = cfg.input_frames + cfg.output_frames
+        out = {'fingerprint': self.fingerprint, 'fps': cfg.fps,
+               'input_frames': cfg.input_frames, 'output_frames': cfg.output_frames,
+               'stride_frames': cfg.stride_frames, 'short_trials': cfg.short_trials,
+               'duplicates_skipped': self.meta['duplicates_skipped'], 'splits': {}}
+        for split in SPLITS:
+            recs = [r for r in self.recordings if r.split == split]
+            frames = int(sum(r.num_frames for r in recs))
+            ws = self.windows(split)
+            window_actions = Counter(
+                labels.CLASS_NAMES[k] if k >= 0 else labels.OTHER for k in ws.labels.tolist())
+            dropped = [d for d in self.meta['dropped'] if d['split'] == split]
+            short_kept = [r for r in recs if r.num_frames < need]
+            out['splits'][split] = {
+                'subjects': sorted({r.subject for r in recs}),
+                'recordings': len(recs), 'frames': frames,
+                'hours': frames / cfg.fps / 3600.0, 'windows': len(ws),
+                'actions': dict(sorted(Counter(r.action for r in recs).items())),
+                'action_frames': dict(sorted(
+                    (a, sum(r.num_frames for r in recs if r.action == a))
+                    for a in {r.action for r in recs})),
+                'window_actions': dict(sorted(window_actions.items())),
+                'dropped_short': {'recordings': len(dropped),
+                                  'frames': int(sum(d['frames'] for d in dropped)),
+                                  'names': [d['name'] for d in dropped]},
+                'short_kept': {'recordings': len(short_kept),
+                               'frames': int(sum(r.num_frames for r in short_kept)),
+                               'names': [r.name for r in short_kept]},
+            }
+        return out
+
+
+def _read_source(source: _Source):
+    if source.fmt == 'amc':
+        # 07_12_trim.amc ends inside its last frame: use the complete ones.
+        return read_asf_amc(source.file, asf_path=source.asf, fps=source.fps,
+                            description=source.description, drop_incomplete_last_frame=True)
+    return read_bvh(source.file, fps=source.fps, description=source.description)
+
+
+def _build(config: DataConfig, sources: List[_Source], progress: bool):
+    need = config.input_frames + config.output_frames
+    keep_at_least = {'drop': need, 'shorter_output': config.input_frames
+                     + config.min_output_frames, 'keep': 1}[config.short_trials]
+    positions, roots, means, records, dropped = [], [], [], [], []
+    offset = 0
+    for source in tqdm(sources, desc='reading CMU trials', disable=not progress):
+        recording = _read_source(source)
+        resampled = preprocess.resample(recording.positions_m, recording.fps, config.fps)
+        split = _split_of(config, recording.subject)
+        if resampled.shape[0] < keep_at_least:
+            dropped.append({'name': recording.name, 'split': split,
+                            'frames': int(resampled.shape[0]), 'action': recording.action})
+            continue
+        normalized, root_m, mean_pose_m = preprocess.normalize(resampled)
+        positions.append(normalized.astype(np.float32))
+        roots.append(root_m.astype(np.float32))
+        means.append(mean_pose_m.astype(np.float32))
+        records.append({'name': recording.name, 'subject': recording.subject,
+                        'action': recording.action, 'split': split, 'offset': offset,
+                        'frames': int(normalized.shape[0]), 'source': recording.source,
+                        'description': recording.description})
+        offset += normalized.shape[0]
+    if not records:
+        raise ValueError('no CMU trial is long enough for the configured windows')
+    return (np.concatenate(positions), np.concatenate(roots), np.stack(means),
+            {'recordings': records, 'dropped': dropped})
+
+
+def build_dataset(config: DataConfig = DataConfig(), progress: bool = False,
+                  use_cache: bool = True) -> Dataset:
+    """Read, normalise and split the CMU trials, or load them from the cache."""
+    sources, skipped = select_sources(config)
+    fingerprint = _fingerprint(config, sources)
+    folder = resolve_cache_dir(config) / f'cmu-{fingerprint}'
+    if use_cache and (folder / 'meta.json').is_file():
+        meta = json.loads((folder / 'meta.json').read_text())
+        return Dataset(config, fingerprint,
+                       np.load(folder / 'positions_m.npy', mmap_mode='r'),
+                       np.load(folder / 'root_m.npy', mmap_mode='r'),
+                       np.load(folder / 'mean_pose_m.npy'), meta)
+    frames, root_m, mean_poses_m, meta = _build(config, sources, progress)
+    meta['duplicates_skipped'] = skipped
+    meta['fingerprint'] = fingerprint
+    meta['config'] = to_dict(config)
+    if use_cache:
+        _write_cache(folder, frames, root_m, mean_poses_m, meta)
+    return Dataset(config, fingerprint, frames, root_m, mean_poses_m, meta)
+
+
+def _write_cache(folder: Path, frames, root_m, mean_poses_m, meta):
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=folder.parent, prefix='.tmp-'))
+    try:
+        np.save(tmp / 'positions_m.npy', frames)
+        np.save(tmp / 'root_m.npy', root_m)
+        np.save(tmp / 'mean_pose_m.npy', mean_poses_m)
+        (tmp / 'meta.json').write_text(json.dumps(meta, indent=1))
+        if folder.exists():
+            shutil.rmtree(folder)
+        tmp.rename(folder)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)

@@ -1,0 +1,106 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Input/target window pairs: Δt input frames followed by the next Δt frames.
+
+A WindowSet stores only (recording, start) indices into one concatenated
+frame array (which may be a read-only memmap of the dataset cache); the
+windows are gathered on demand, so a batch costs only its own memory.
+"""
+
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+
+def window_starts(num_frames: int, input_frames: int, output_frames: int,
+                  stride_frames: int) -> np.ndarray:
+    """Return the start frames (N,) of every full window pair in a recording, 0, stride, ..."""
+    assert input_frames > 0 and output_frames >= 0 and stride_frames > 0, \
+        f'bad window sizes: input {input_frames}, output {output_frames}, stride {stride_frames}'
+    last = num_frames - input_frames - output_frames
+    if last < 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.arange(0, last + 1, stride_frames, dtype=np.int64)
+
+
+class WindowSet:
+    """Window pairs cut from a concatenated (T, J, 3) frame array by index."""
+
+    def __init__(self, frames: np.ndarray, recording_offsets: np.ndarray,
+                 recording_index: np.ndarray, start_frame: np.ndarray, labels: np.ndarray,
+                 input_frames: int, output_frames: int):
+        """Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`."""
+        n = len(recording_index)
+        assert frames.ndim == 3, f'expected (T, J, 3) frames, got {frames.shape}'
+        assert len(start_frame) == n and len(labels) == n, \
+            f'{n} recording indices, {len(start_frame)} starts, {len(labels)} labels'
+        self.frames = frames                      # (T, J, 3)
+        self.recording_offsets = np.asarray(recording_offsets, dtype=np.int64)  # (R,)
+        self.recording_index = np.asarray(recording_index, dtype=np.int64)      # (N,)
+        self.start_frame = np.asarray(start_frame, dtype=np.int64)              # (N,)
+        self.labels = np.asarray(labels, dtype=np.int64)                        # (N,)
+        self.input_frames = int(input_frames)
+        self.output_frames = int(output_frames)
+        self._inputs: Optional[np.ndarray] = None
+        self._targets: Optional[np.ndarray] = None
+
+    def __len__(self) -> int:
+        """Return the number of window pairs."""
+        return int(self.recording_index.size)
+
+    def _gather(self, indices, offset: int, length: int) -> np.ndarray:
+        first = self.recording_offsets[self.recording_index[indices]] + self.start_frame[indices]
+        frame_index = first[:, None] + offset + np.arange(length)  # (B, length)
+        return np.asarray(self.frames[frame_index.reshape(-1)], dtype=np.float32).reshape(
+            (len(first), length) + self.frames.shape[1:])
+
+    def gather(self, indices: Sequence[int]) -> Tuple[np.ndarray, np.ndarray]:
+        """Return (inputs (B, input_frames, J, 3), targets (B, output_frames, J, 3)) float32."""
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        return (self._gather(indices, 0, self.input_frames),
+                self._gather(indices, self.input_frames, self.output_frames))
+
+    @property
+    def inputs(self) -> np.ndarray:
+        """All input windows, (N, input_frames, J, 3) float32 (built once, on first use)."""
+        if self._inputs is None:
+            self._inputs = self._gather(np.arange(len(self)), 0, self.input_frames)
+        return self._inputs
+
+    @property
+    def targets(self) -> np.ndarray:
+        """All target windows, (N, output_frames, J, 3) float32 (built once, on first use)."""
+        if self._targets is None:
+            self._targets = self._gather(np.arange(len(self)), self.input_frames,
+                                         self.output_frames)
+        return self._targets
+
+
+def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
+                    recording_lengths: Sequence[int], recording_labels: Sequence[int],
+                    selected: Sequence[int], input_frames: int, output_frames: int,
+                    stride_frames: int) -> WindowSet:
+    """Cut every full window pair with the given stride from the selected recordings."""
+    index, starts, labels = [], [], []
+    for r in selected:
+        s = window_starts(int(recording_lengths[r]), input_frames, output_frames,
+                          stride_frames)
+        index.append(np.full(s.size, r, dtype=np.int64))
+        starts.append(s)
+        labels.append(np.full(s.size, recording_labels[r], dtype=np.int64))
+    cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64))
+    return WindowSet(frames, np.asarray(recording_offsets), cat(index), cat(starts),
+                     cat(labels), input_frames, output_frames)

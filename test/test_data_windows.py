@@ -1,0 +1,192 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Window pairs, subject splits, deduplication, the cache and `motionte data`."""
+
+import json
+import os
+from pathlib import Path
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from motionte_ros.data import cli
+from motionte_ros.data import labels
+from motionte_ros.data import preprocess
+from motionte_ros.data.dataset import build_dataset, DataConfig
+from motionte_ros.data.readers import read_recording
+from motionte_ros.data.windows import make_window_set, window_starts
+import numpy as np
+import pytest
+
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+
+
+def test_window_starts_hand_checked():
+    np.testing.assert_array_equal(window_starts(10, 3, 2, 2), [0, 2, 4])
+    np.testing.assert_array_equal(window_starts(5, 3, 2, 1), [0])
+    assert window_starts(4, 3, 2, 1).size == 0
+    np.testing.assert_array_equal(window_starts(200, 100, 100, 10), [0])
+    np.testing.assert_array_equal(window_starts(215, 100, 100, 10), [0, 10])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 400), st.integers(1, 120), st.integers(1, 120), st.integers(1, 50))
+def test_window_starts_fit_and_are_maximal(num_frames, inp, out, stride):
+    starts = window_starts(num_frames, inp, out, stride)
+    assert np.all(starts + inp + out <= num_frames)
+    np.testing.assert_array_equal(np.diff(starts), stride)
+    expected = 0 if num_frames < inp + out else (num_frames - inp - out) // stride + 1
+    assert starts.size == expected
+
+
+def test_window_set_contents_on_a_tiny_recording():
+    # Two recordings of 7 and 5 frames; frame value = global frame number.
+    frames = np.arange(12, dtype=np.float32)[:, None, None] * np.ones((1, 2, 3), np.float32)
+    ws = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], input_frames=2,
+                         output_frames=2, stride_frames=2)
+    # Recording 0: starts 0, 2 (4 + 4 > 7); recording 1: start 0 only.
+    np.testing.assert_array_equal(ws.recording_index, [0, 0, 1])
+    np.testing.assert_array_equal(ws.start_frame, [0, 2, 0])
+    np.testing.assert_array_equal(ws.labels, [3, 3, -1])
+    assert ws.inputs.shape == (3, 2, 2, 3) and ws.targets.shape == (3, 2, 2, 3)
+    assert ws.inputs.dtype == np.float32
+    np.testing.assert_array_equal(ws.inputs[:, :, 0, 0], [[0, 1], [2, 3], [7, 8]])
+    np.testing.assert_array_equal(ws.targets[:, :, 0, 0], [[2, 3], [4, 5], [9, 10]])
+    inputs, targets = ws.gather([2])
+    np.testing.assert_array_equal(inputs[0, :, 1, 2], [7, 8])
+    np.testing.assert_array_equal(targets[0, :, 1, 2], [9, 10])
+
+
+def _fixture_config(tmp_path, **changes):
+    values = {'data_root': str(FIXTURES), 'cache_dir': str(tmp_path / 'cache'), 'fps': 60.0,
+              'input_frames': 20, 'output_frames': 10, 'stride_frames': 5,
+              'val_subjects': ('35',), 'test_subjects': ()}
+    values.update(changes)
+    return DataConfig(**values)
+
+
+def test_dataset_on_fixtures(tmp_path):
+    config = _fixture_config(tmp_path)
+    ds = build_dataset(config)
+    # 07_03 exists as AMC and BVH (same length): one copy, the AMC.
+    assert [r.name for r in ds.recordings] == ['cmu/07_03', 'cmu/35_17']
+    assert ds.meta['duplicates_skipped'] == ['bvh/07/07_03.bvh']
+    walk, run = ds.recordings
+    assert walk.split == 'train' and run.split == 'val'
+    assert walk.source.endswith('07_03.amc')
+    assert walk.num_frames == 60 and run.num_frames == 30  # 120 Hz halved
+    assert walk.positions_m.dtype == np.float32 and walk.positions_m.shape == (60, 24, 3)
+    np.testing.assert_allclose(walk.positions_m.mean(axis=0), 0.0, atol=1e-6)
+    # Undoing the normalisation gives the resampled recording back.
+    raw = read_recording(FIXTURES / 'cmu' / 'asfamc' / '07' / '07_03.amc')
+    np.testing.assert_allclose(walk.absolute_positions_m(),
+                               preprocess.resample(raw.positions_m, 120.0, 60.0), atol=1e-5)
+
+    train = ds.windows('train')
+    assert len(train) == 7  # starts 0, 5, ..., 30 in 60 frames
+    np.testing.assert_array_equal(train.start_frame, np.arange(0, 31, 5))
+    assert set(train.labels.tolist()) == {labels.class_index('walking')}
+    np.testing.assert_array_equal(train.inputs[3], walk.positions_m[15:35])
+    np.testing.assert_array_equal(train.targets[3], walk.positions_m[35:45])
+    val = ds.windows('val')
+    assert len(val) == 1 and val.labels[0] == labels.class_index('running')
+    assert len(ds.windows('test')) == 0
+
+    summary = ds.summary()
+    assert summary['splits']['train']['recordings'] == 1
+    assert summary['splits']['val']['frames'] == 30
+    assert summary['splits']['train']['hours'] == pytest.approx(60 / 60 / 3600)
+    assert summary['splits']['val']['actions'] == {'running': 1}
+
+
+def test_cache_is_reused_and_keyed_by_the_config(tmp_path):
+    config = _fixture_config(tmp_path)
+    first = build_dataset(config)
+    folders = list((tmp_path / 'cache').iterdir())
+    assert len(folders) == 1 and (folders[0] / 'meta.json').is_file()
+    again = build_dataset(config)
+    assert again.fingerprint == first.fingerprint
+    assert isinstance(again.frames, np.memmap)  # loaded, not rebuilt
+    np.testing.assert_array_equal(again.windows('train').inputs, first.windows('train').inputs)
+    other = build_dataset(_fixture_config(tmp_path, stride_frames=3))
+    assert other.fingerprint != first.fingerprint
+    assert len(list((tmp_path / 'cache').iterdir())) == 2
+
+
+def test_short_trial_policies(tmp_path):
+    dropped = build_dataset(_fixture_config(tmp_path, output_frames=40))
+    assert [r.name for r in dropped.recordings] == ['cmu/07_03']
+    summary = dropped.summary()['splits']['val']
+    assert summary['dropped_short'] == {'recordings': 1, 'frames': 30, 'names': ['cmu/35_17']}
+
+    kept = build_dataset(_fixture_config(tmp_path, output_frames=40, min_output_frames=5,
+                                         short_trials='shorter_output'))
+    assert [r.name for r in kept.recordings] == ['cmu/07_03', 'cmu/35_17']
+    assert len(kept.windows('val')) == 0  # too short for 20 + 40 frames
+    shorter = kept.windows('val', output_frames=10)
+    assert len(shorter) == 1 and shorter.targets.shape == (1, 10, 24, 3)
+    assert kept.summary()['splits']['val']['short_kept']['names'] == ['cmu/35_17']
+    with pytest.raises(ValueError, match='short_trials'):
+        DataConfig(short_trials='pad')
+    with pytest.raises(ValueError, match='both val and test'):
+        DataConfig(val_subjects=('07',), test_subjects=('07',))
+
+
+def test_cli_build_and_show(tmp_path, capsys):
+    config = tmp_path / 'data.yaml'
+    config.write_text(f'data_root: {FIXTURES}\ncache_dir: {tmp_path / "cache"}\n'
+                      'input_frames: 20\noutput_frames: 10\nval_subjects: ["35"]\n'
+                      'test_subjects: []\n')
+    assert cli.main(['build', '--config', str(config), '--json', str(tmp_path / 's.json')]) == 0
+    out = capsys.readouterr().out
+    assert 'train' in out and 'walking' in out
+    summary = json.loads((tmp_path / 's.json').read_text())
+    assert summary['splits']['train']['recordings'] == 1
+    png = tmp_path / 'clip.png'
+    assert cli.main(['show', '--config', str(config), '--png', str(png),
+                     '--clip', 'cmu/07_03']) == 0
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert cli.main(['show', '--config', str(config), '--png', str(png),
+                     '--clip', 'cmu/99_99']) == 1
+
+
+def _shared_data_root():
+    root = Path(os.environ.get('MOTIONTE_DATA')
+                or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
+    if not (root / 'cmu' / 'INDEX.tsv').is_file():
+        pytest.skip(f'shared CMU data not found under {root}')
+    return root
+
+
+def test_default_splits_on_the_shared_data(tmp_path):
+    config = DataConfig(data_root=str(_shared_data_root()), cache_dir=str(tmp_path))
+    ds = build_dataset(config)
+    splits_of = {}
+    for r in ds.recordings:
+        splits_of.setdefault(r.subject, set()).add(r.split)
+    for d in ds.meta['dropped']:
+        splits_of.setdefault(d['name'][4:].split('_')[0], set()).add(d['split'])
+    assert all(len(s) == 1 for s in splits_of.values()), splits_of
+    assert len({r.name for r in ds.recordings}) == len(ds.recordings)  # deduplicated
+    assert len(ds.meta['duplicates_skipped']) == 19
+    test_actions = {r.action for r in ds.recordings if r.split == 'test'}
+    test_actions |= {d['action'] for d in ds.meta['dropped'] if d['split'] == 'test'}
+    assert {'walking', 'running', 'jumping', 'dancing'} <= test_actions
+    frames = {s: sum(r.num_frames for r in ds.recordings if r.split == s)
+              + sum(d['frames'] for d in ds.meta['dropped'] if d['split'] == s)
+              for s in ('train', 'val', 'test')}
+    assert 0.15 <= frames['test'] / sum(frames.values()) <= 0.25
+    train = ds.windows('train')
+    assert train.inputs.shape[1:] == (100, 24, 3) and train.targets.shape[1:] == (100, 24, 3)
+    assert len(train) > 1000
