@@ -59,6 +59,10 @@ install(DIRECTORY models/
   DESTINATION share/${PROJECT_NAME}/models
   FILES_MATCHING PATTERN "*.pt"
 )
+# Real CMU clips for the demo and the default replay (see recordings/README.md).
+install(DIRECTORY recordings
+  DESTINATION share/${PROJECT_NAME}
+)
 
 if(BUILD_TESTING)
   find_package(ament_cmake_pytest REQUIRED)

@@ -23,7 +23,12 @@ COMMANDS = {
     'data': ('motionte_ros.data.cli', 'build or inspect datasets (data build | data show)'),
     'train': ('motionte_ros.train', 'train a model from a YAML config'),
     'evaluate': ('motionte_ros.evaluate', 'score checkpoints and baselines (MPJPE per horizon)'),
+    'benchmark': ('motionte_ros.benchmarks.cli',
+                  'regenerate a benchmark table (benchmark ours | cmu | h36m)'),
     'bag': ('motionte_ros.bag', 'write recordings to rosbag2 files (bag export)'),
+    'represent': ('motionte_ros.representation.cli',
+                  'what the encoders learned (represent classify|limbs|pictures|finetune|'
+                  'calibrate)'),
 }
 
 

@@ -17,6 +17,8 @@
 import os
 from pathlib import Path
 
+import pytest
+
 # Isolate this run's DDS traffic before anything imports rclpy: a domain of
 # its own and localhost-only discovery, so two runs on one machine never
 # hear each other.  Child processes inherit the environment.
@@ -25,3 +27,10 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_LOG_DIR', str(Path(__file__).resolve().parents[1]
                                          / 'build' / 'ros_log'))
 os.environ.setdefault('MPLBACKEND', 'Agg')
+
+
+@pytest.fixture(scope='session')
+def tiny_checkpoint(tmp_path_factory):
+    """Return the path of a tiny H-TE checkpoint trained on synthetic motion (seconds)."""
+    from motionte_ros.models.testing import make_tiny_checkpoint
+    return make_tiny_checkpoint(tmp_path_factory.mktemp('tiny_checkpoint') / 'h_te_tiny.pt')

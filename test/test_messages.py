@@ -16,17 +16,16 @@
 
 from pathlib import Path
 
+from motionte_ros import skeleton
+from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
+from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.ros import conversions as conv
 import numpy as np
 import pytest
-
-rclpy = pytest.importorskip('rclpy')
-from motionte_ros import skeleton  # noqa: E402
-from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures  # noqa: E402
-from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
-from motionte_ros.ros import conversions as conv  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy  # noqa: E402
-from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from ros_helpers import node_process, ros_context, spin_until
 
 HERE = Path(__file__).resolve().parent
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,

@@ -26,17 +26,17 @@ from pathlib import Path
 import sys
 import time
 
+from motionte_ros import paths
 from motionte_ros.config import from_dict, load_yaml
 from motionte_ros.data.dataset import build_dataset, DataConfig, SPLITS
-
-_DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'data.yaml'
 
 
 def _config(path) -> DataConfig:
     if path:
         return load_yaml(DataConfig, path)
-    if _DEFAULT_CONFIG.is_file():
-        return load_yaml(DataConfig, _DEFAULT_CONFIG)
+    default = paths.find_file('config/data.yaml')
+    if default is not None:
+        return load_yaml(DataConfig, default)
     return from_dict(DataConfig, {})
 
 

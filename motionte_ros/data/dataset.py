@@ -32,6 +32,7 @@ import shutil
 import tempfile
 from typing import Dict, List, Optional, Tuple
 
+from motionte_ros import paths
 from motionte_ros.config import to_dict
 from motionte_ros.data import cmu_index
 from motionte_ros.data import labels
@@ -46,7 +47,6 @@ SPLITS = ('train', 'val', 'test')
 SHORT_TRIAL_POLICIES = ('drop', 'shorter_output', 'keep')
 # Bump when the cached arrays would change for the same config and files.
 CACHE_VERSION = 1
-_REPO = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def resolve_data_root(config: DataConfig) -> Path:
         return Path(config.data_root)
     if os.environ.get('MOTIONTE_DATA'):
         return Path(os.environ['MOTIONTE_DATA'])
-    return _REPO.parent / 'shared' / 'data'
+    return paths.data_root()
 
 
 def resolve_cache_dir(config: DataConfig) -> Path:

@@ -23,14 +23,17 @@ a per-element check (about 2 us for 7,200 values instead of about 0.5 ms).
 
 import array
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
+from typing import Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PoseArray
+from motionte_ros import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
 import numpy as np
-from std_msgs.msg import Header
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
 
 NS_PER_S = 1_000_000_000
 
@@ -186,8 +189,8 @@ def action_to_msg(stamp_ns: int, frame_id: str, body_id: str, labels: Sequence[s
                           labels=list(labels), probabilities=_float32_field(probabilities))
 
 
-def action_from_msg(msg: ActionEstimate) -> Tuple[int, str, str, float, Tuple[str, ...],
-                                                   np.ndarray]:
+def action_from_msg(
+        msg: ActionEstimate) -> Tuple[int, str, str, float, Tuple[str, ...], np.ndarray]:
     """Return (stamp_ns, body_id, label, confidence, labels, probabilities) of a message."""
     probabilities = np.frombuffer(msg.probabilities, dtype=np.float32).copy()
     return (time_to_ns(msg.header.stamp), msg.body_id, msg.label, float(msg.confidence),
@@ -213,3 +216,127 @@ def forecast_error_from_msg(msg: ForecastError) -> Tuple[str, np.ndarray, np.nda
     return (msg.body_id, np.frombuffer(msg.horizons_ms, dtype=np.float32).copy(),
             np.frombuffer(msg.mean_error_mm, dtype=np.float32).copy(),
             np.array(msg.counts, dtype=np.int64))
+
+
+DIAGNOSTIC_LEVELS = ('OK', 'WARN', 'ERROR', 'STALE')
+
+
+def diagnostic_status(name: str, level: str, message: str,
+                      values: Mapping[str, str]) -> DiagnosticStatus:
+    """Build one DiagnosticStatus; level is 'OK', 'WARN', 'ERROR' or 'STALE'."""
+    assert level in DIAGNOSTIC_LEVELS, f'level must be one of {DIAGNOSTIC_LEVELS}, got {level}'
+    return DiagnosticStatus(level=bytes([DIAGNOSTIC_LEVELS.index(level)]), name=name,
+                            message=message,
+                            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+
+
+def diagnostics_to_msg(stamp_ns: int, statuses: Sequence[DiagnosticStatus]) -> DiagnosticArray:
+    """Build a DiagnosticArray of statuses, stamped `stamp_ns`."""
+    return DiagnosticArray(header=_header(stamp_ns, ''), status=list(statuses))
+
+
+# ---------------------------------------------------------------- tracker inputs
+
+# Azure Kinect body-tracking markers: id = body * 100 + joint (k4abt joint order).
+KINECT_IDS_PER_BODY = 100
+
+
+def kinect_markers_to_frames(msg: MarkerArray,
+                             joint_names: Sequence[str]) -> Tuple[SkeletonFrame, ...]:
+    """
+    Read an Azure Kinect body-tracking MarkerArray into one SkeletonFrame per body.
+
+    Marker id = body x 100 + joint index into `joint_names` (the k4abt order);
+    indices past the list are named 'joint_<i>' (the mapping ignores them).
+    Deletion markers are skipped; body_id is the body number as text.
+    """
+    bodies = {}
+    for marker in msg.markers:
+        if marker.action != Marker.ADD:
+            continue
+        body, joint = divmod(int(marker.id), KINECT_IDS_PER_BODY)
+        bodies.setdefault(body, []).append((joint, marker))
+    frames = []
+    for body, entries in bodies.items():
+        entries.sort(key=lambda e: e[0])
+        first = entries[0][1]
+        names = tuple(joint_names[j] if 0 <= j < len(joint_names) else f'joint_{j}'
+                      for j, _ in entries)
+        positions = np.array([(m.pose.position.x, m.pose.position.y, m.pose.position.z)
+                              for _, m in entries], dtype=np.float64)
+        frames.append(SkeletonFrame(
+            stamp_ns=time_to_ns(first.header.stamp), frame_id=first.header.frame_id,
+            body_id=str(body), joint_names=names, positions_m=positions, confidence=None))
+    return tuple(frames)
+
+
+def pose_array_to_frame(msg: PoseArray, joint_names: Sequence[str],
+                        body_id: str) -> SkeletonFrame:
+    """Read a PoseArray (one pose per joint, in `joint_names` order) as one body's frame."""
+    positions = np.array([(p.position.x, p.position.y, p.position.z) for p in msg.poses],
+                         dtype=np.float64).reshape(-1, 3)
+    return SkeletonFrame(stamp_ns=time_to_ns(msg.header.stamp),
+                         frame_id=msg.header.frame_id, body_id=body_id,
+                         joint_names=tuple(joint_names), positions_m=positions,
+                         confidence=None)
+
+
+# ---------------------------------------------------------------- RViz markers
+
+# Bones of the standard body, (parent, child) index pairs.
+_BONES = tuple((skeleton.PARENTS[j], j) for j in range(1, skeleton.NUM_JOINTS))
+OBSERVED_RGBA = (0.1, 0.8, 0.2, 1.0)
+FORECAST_RGB_NEAR = (1.0, 0.6, 0.0)   # first horizon: orange, most opaque
+FORECAST_RGB_FAR = (0.9, 0.0, 0.3)    # last horizon: red, most transparent
+
+
+def marker_namespace(body_id: str) -> str:
+    """Return the RViz marker namespace of one body."""
+    return f'motionte/{body_id}'
+
+
+def _bone_marker(header: Header, ns: str, marker_id: int, positions_m: np.ndarray,
+                 rgba: Sequence[float], width_m: float, lifetime_ns: int) -> Marker:
+    finite = np.all(np.isfinite(positions_m), axis=1)
+    points = [Point(x=float(a[0]), y=float(a[1]), z=float(a[2]))
+              for p, c in _BONES if finite[p] and finite[c]
+              for a in (positions_m[p], positions_m[c])]
+    marker = Marker(header=header, ns=ns, id=marker_id, type=Marker.LINE_LIST,
+                    action=Marker.ADD, points=points,
+                    lifetime=ns_to_duration(lifetime_ns))
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = width_m
+    marker.color = ColorRGBA(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]),
+                             a=float(rgba[3]))
+    return marker
+
+
+def body_markers(stamp_ns: int, frame_id: str, body_id: str, observed_m: np.ndarray,
+                 forecasts_m: Sequence[np.ndarray], lifetime_ns: int = 0) -> MarkerArray:
+    """
+    Build the markers of one body: the observed skeleton and forecasts at a few horizons.
+
+    observed_m: (24, 3) metres (NaN joints are left out); forecasts_m: one
+    (24, 3) pose per horizon, nearest first, drawn with fading colour.  One
+    namespace per body (marker_namespace); ids 0 (observed), 1.. (horizons).
+    """
+    header = _header(stamp_ns, frame_id)
+    ns = marker_namespace(body_id)
+    markers = [_bone_marker(header, ns, 0, np.asarray(observed_m), OBSERVED_RGBA, 0.03,
+                            lifetime_ns)]
+    count = len(forecasts_m)
+    for i, pose in enumerate(forecasts_m):
+        f = i / max(count - 1, 1)  # 0 near .. 1 far
+        rgb = [(1 - f) * a + f * b for a, b in zip(FORECAST_RGB_NEAR, FORECAST_RGB_FAR)]
+        markers.append(_bone_marker(header, ns, i + 1, np.asarray(pose),
+                                    (*rgb, 0.8 - 0.5 * f), 0.02, lifetime_ns))
+    return MarkerArray(markers=markers)
+
+
+def delete_body_markers(stamp_ns: int, frame_id: str, body_id: str,
+                        num_markers: int) -> MarkerArray:
+    """Build DELETE markers for ids 0 .. num_markers - 1 of one body's namespace."""
+    header = _header(stamp_ns, frame_id)
+    return MarkerArray(markers=[
+        Marker(header=header, ns=marker_namespace(body_id), id=i, action=Marker.DELETE)
+        for i in range(num_markers)])

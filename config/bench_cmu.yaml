@@ -1,0 +1,46 @@
+# The CMU 8-action exp-map benchmark (motionte_ros/benchmarks/cmu_benchmark.py):
+#   motionte benchmark cmu --config config/bench_cmu.yaml \
+#     --json out/bench_cmu.json --png out/bench_cmu.png
+# Test windows and scoring are LTD's / MSR-GCN's (8 seeded windows per test file,
+# all 38 joints, frames 2 4 8 10 14 25 at the nominal 25 Hz).  The scored frames are
+# the 25 after frame idx + 50 whatever a model observes: MSR-GCN observes the last
+# 10 frames, the models here the last 50 (input_frames per model below).
+data_root: ''                 # $MOTIONTE_DATA or ../shared/data
+input_frames: 50              # observed window cut for every test window
+output_frames: 25
+test_windows_per_file: 8
+train_stride_frames: 1        # every training window, as the reference loaders
+save_dir: out/bench_cmu_models
+models:
+  - model: zero_velocity
+  - model: constant_velocity
+  - label: gru
+    model: gru
+    model_config: {hidden_units: 256, tied: true}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.1,
+            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            loss_reduction: mean, time_budget_s: 180, seed: 0, num_threads: 2}
+  - label: simlpe
+    model: simlpe
+    model_config: {blocks: 8}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.1,
+            weight_decay: 0.0001, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 180, seed: 0,
+            num_threads: 2}
+  # The package's H-TE, modern variant: residual, Glorot init, tanh, inputs x 10.
+  - label: h_te_residual
+    model: h_te
+    model_config: {residual: true, init: xavier, activation: tanh, input_scale: 10.0}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
+            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 180, seed: 0,
+            num_threads: 2}
+  # The same, observing only the 10 frames MSR-GCN observes.
+  - label: h_te_residual_in10
+    model: h_te
+    input_frames: 10
+    model_config: {residual: true, init: xavier, activation: tanh, input_scale: 10.0}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
+            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
+            num_threads: 2}

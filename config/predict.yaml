@@ -1,0 +1,28 @@
+# Parameters of the predictor node (motionte_ros/ros/predictor_node.py).
+#   ros2 run motionte_ros predictor_node --ros-args --params-file config/predict.yaml
+# Every parameter is described in the node (ros2 param describe) and in docs/predictor.md.
+/**/motion_predictor:             # in any namespace (the launch file's namespace argument)
+  ros__parameters:
+    model_path: ''                # '' = the shipped model (share/motionte_ros/models/*.pt)
+    input_topic: skeletons
+    input_type: skeleton          # skeleton | kinect_markers | pose_array
+    joint_mapping: standard       # standard | azure_kinect | zed_body_34 | zed_body_38 |
+                                  # mediapipe_33 | 24 comma-separated names (a+b, '' missing)
+    pose_array_joint_order: ''    # PoseArray only: preset or comma-separated names
+    pose_array_body_id: '0'       # PoseArray only: the body_id of its poses
+    predict_rate_hz: 60.0         # forecasts per second per body at most
+    infer_on_input: true          # forecast in the input callback (lowest latency)
+    marker_horizons_ms: [200.0, 500.0, 1000.0]
+    markers_rate_hz: 15.0         # 0 = no markers
+    feature_layer: bottleneck     # lower | bottleneck | upper | ... | '' = none
+    classify: true                # ~/action (off with a warning if the model has none)
+    uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2
+    max_bodies: 10
+    stale_timeout_s: 1.0
+    max_gap_s: 0.5                # a longer gap resets the body's buffer
+    warmup: pad                   # pad | wait (see docs/predictor.md for the measured cost)
+    extrapolate_root: false
+    input_qos: sensor_data        # sensor_data (best effort) | reliable | best_effort
+    output_qos: reliable          # reliable | best_effort | sensor_data
+    qos_depth: 100                # queue depth of input and outputs (no silent loss on a slow tick)
+    num_threads: 1                # torch CPU threads

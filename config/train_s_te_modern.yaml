@@ -1,0 +1,34 @@
+# Train S-TE with the named 'modern' recipe: Glorot init, tanh units, a residual to the last
+# input frame, Adam with cosine decay, a velocity term in the loss and yaw/mirror
+# augmentation.
+#   motionte train --config config/train_s_te_modern.yaml --json out/train_s_te_modern.json
+model: s_te
+recipe: modern
+model_config:
+  init: xavier            # Glorot-uniform initialisation
+  residual: true          # predict offsets from the last observed pose
+  relative_input: false   # the encoder sees the absolute window (true: minus its last pose)
+  input_scale: 10.0       # decimetres inside the network
+  activation: tanh        # zero-centred hidden units (sigmoid: the paper)
+data:
+  fps: 60.0
+  input_frames: 100
+  output_frames: 100
+  stride_frames: 5        # twice as many training windows as the default 10
+epochs: 25
+batch_size: 400
+optimizer: adam
+lr: 0.001
+lr_final_fraction: 0.05
+weight_decay: 0.0001
+augment_yaw: true       # random rotation about Z (the data keeps global rotation)
+augment_mirror: true    # left <-> right mirrored windows
+input_dropout_start: 0.1
+input_dropout_end: 0.3
+velocity_loss_weight: 1.0
+max_val_windows: 2000
+classifier_epochs: 30
+time_budget_s: 400       # safety stop on a busy machine (after the epoch that passes it)
+seed: 0
+num_threads: 2
+output: out/s_te_cmu_modern.pt

@@ -1,0 +1,271 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Human3.6M: the published 3D protocol, and the paper's cross-dataset test.
+
+`motionte benchmark h36m --data PATH --config config/bench_h36m.yaml --json J --png P`
+
+PATH is the exponential-map release (una-dinosauria/human-motion-prediction's
+`h3.6m/dataset`): `S1/walking_1.txt` ... one folder per subject, two
+sub-actions per action, 99 values a frame at 50 Hz (data/h36m.py).
+Human3.6M is not redistributable, so no file of it ships; the tests run this
+module on small files they write.
+
+Published protocol (LTD `load_data_3d` and `main_3d.py`; MSR-GCN
+`datas/h36m`; siMLPe, which all follow):
+
+- every 2nd frame (25 Hz), root position and rotation zeroed, the reference
+  FK's 32 joints in mm (h36m.h36m_benchmark_positions_mm);
+- joints: the models see 22 of the 32 (0, 1, 6, 11 are constant once the
+  root is removed, 16, 20, 23, 24, 28, 31 sit on another joint); before
+  scoring the constant ones keep their true positions and 16 and 24 are
+  copied from 13, 20 from 19, 23 from 22, 28 from 27, 31 from 30;
+- training on S1, S6, S7, S8, S9, S11, every window (stride 1); test on S5:
+  per action 256 windows, 128 from each sub-action, drawn by
+  RandomState(1234567890) as `find_indices_256` (native.srnn_256_starts);
+- 10 observed + 25 predicted frames; the error at frames 2, 4, 8, 10, 14, 25
+  (80 ... 1000 ms) is the mean over all 32 joints and the windows of an
+  action, then over the 15 actions.
+
+Cross-dataset test (Bütepage et al. 2017, Sec. 5): standard-body checkpoints
+trained on CMU (`motionte train`) are scored, unchanged, on every subject's
+H3.6M files retargeted onto the standard body (h36m.read_h36m_expmap),
+resampled to the checkpoint's rate and normalised like the training data;
+evaluate.run scores them with the zero- and constant-velocity baselines,
+at most `cross_windows_per_action` seeded windows per action.
+"""
+
+import argparse
+from dataclasses import dataclass
+import json
+from pathlib import Path
+import sys
+from typing import Any, Dict, Sequence, Tuple
+
+from motionte_ros import metrics
+from motionte_ros.benchmarks import native
+from motionte_ros.benchmarks.cmu_benchmark import best_temporal_encoder, with_zero_velocity
+from motionte_ros.benchmarks.native import JointSet, ModelSpec
+from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.data import h36m, preprocess
+from motionte_ros.data.windows import make_window_set
+import numpy as np
+
+H36M_JOINTS = JointSet(
+    name='Human3.6M 32-joint tree',
+    num_joints=h36m.H36M_NUM_JOINTS,
+    used=(2, 3, 4, 5, 7, 8, 9, 10, 12, 13, 14, 15, 17, 18, 19, 21, 22, 25, 26, 27, 29, 30),
+    copies=((16, 13), (20, 19), (23, 22), (24, 13), (28, 27), (31, 30)),
+    # Indices into `used`: trunk (thorax .. head top), left arm (16-23 in the tree),
+    # right arm (24-31), left leg (6-10), right leg (1-5).
+    limbs=((8, 9, 10, 11), (12, 13, 14, 15, 16), (17, 18, 19, 20, 21), (4, 5, 6, 7),
+           (0, 1, 2, 3)),
+)
+ALL_SUBJECTS: Tuple[str, ...] = ('S1', 'S5', 'S6', 'S7', 'S8', 'S9', 'S11')
+# The 15 actions of the protocol, as the release names its files (walking_1.txt ...).
+ACTIONS: Tuple[str, ...] = (
+    'walking', 'eating', 'smoking', 'discussion', 'directions', 'greeting', 'phoning',
+    'posing', 'purchases', 'sitting', 'sittingdown', 'takingphoto', 'waiting',
+    'walkingdog', 'walkingtogether',
+)
+
+# MSR-GCN (Dang et al., ICCV 2021) on this protocol, mean of the 15 actions, mm at
+# 80 ... 1000 ms (Droliven/MSRGCN datas_in_paper.md).
+MSR_GCN_H36M_AVERAGE = (12.11, 25.55, 51.64, 62.93, 81.13, 114.18)
+
+
+@dataclass(frozen=True)
+class H36MBenchmarkConfig:
+    """Where the release is, the protocol's splits and windows, and the models."""
+
+    data: str = ''                       # the release's dataset folder (S1/ ... S11/)
+    train_subjects: Tuple[str, ...] = ('S1', 'S6', 'S7', 'S8', 'S9', 'S11')
+    test_subject: str = 'S5'
+    actions: Tuple[str, ...] = ACTIONS
+    input_frames: int = 10               # observed frames at 25 Hz
+    output_frames: int = 25              # predicted frames (25: 1000 ms)
+    windows_per_subaction: int = 128     # 128 x 2 = the standard 256 per action
+    train_stride_frames: int = 1         # frames between training windows (reference: 1)
+    fps: float = h36m.H36M_BENCHMARK_FPS  # 25 Hz after keeping every 2nd frame
+    horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS
+    # Models trained on the train subjects and scored on S5; zero velocity is added.
+    models: Tuple[ModelSpec, ...] = (ModelSpec(model='zero_velocity'),)
+    save_dir: str = ''                   # '' = keep no weights; else one .pt per model
+    # Cross-dataset test: CMU-trained standard-body checkpoints scored on these subjects.
+    cross_checkpoints: Tuple[str, ...] = ()
+    cross_subjects: Tuple[str, ...] = ALL_SUBJECTS
+    cross_windows_per_action: int = 256  # seeded windows per action (0: all)
+    cross_stride_frames: int = 10        # frames between candidate windows, checkpoint rate
+    seed: int = 0                        # seeds the cross-dataset window choice
+
+
+def action_file(root: Path, subject: str, action: str, subaction: int) -> Path:
+    """Return the path of one sub-action's file, raising if it is absent."""
+    path = Path(root) / subject / f'{action}_{subaction}.txt'
+    if not path.is_file():
+        raise FileNotFoundError(f'{path}: missing Human3.6M file (expected the exp-map '
+                                'release layout S1/walking_1.txt ...)')
+    return path
+
+
+def sequence_mm(path: Path) -> np.ndarray:
+    """Return one file's protocol poses (F, 32, 3), mm, 25 Hz."""
+    return h36m.h36m_benchmark_positions_mm(h36m.read_h36m_expmap_frames(path))
+
+
+def load_windows(config: H36MBenchmarkConfig
+                 ) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    """Return training windows (N, T, 22, 3) and test windows {action: (256, T, 32, 3)}."""
+    root = Path(config.data)
+    if not config.data or not root.is_dir():
+        raise FileNotFoundError(f'no Human3.6M folder at {config.data!r}; pass --data PATH '
+                                '(the exp-map release, S1/ ... S11/)')
+    length = config.input_frames + config.output_frames
+    used = list(H36M_JOINTS.used)
+    train = []
+    for subject in config.train_subjects:
+        for action in config.actions:
+            for sub in (1, 2):
+                seq = sequence_mm(action_file(root, subject, action, sub))
+                if len(seq) >= length:
+                    train.append(native.sliding_windows(seq[:, used], length,
+                                                        config.train_stride_frames))
+    test = {}
+    for action in config.actions:
+        seqs = [sequence_mm(action_file(root, config.test_subject, action, sub))
+                for sub in (1, 2)]
+        starts = native.srnn_256_starts(len(seqs[0]), len(seqs[1]), config.input_frames,
+                                        config.windows_per_subaction)
+        test[action] = np.concatenate([native.cut_windows(seq, s, length)
+                                       for seq, s in zip(seqs, starts)])
+    if not train:
+        raise ValueError(f'{root}: no training sequence of at least {length} frames')
+    return np.concatenate(train), test
+
+
+def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
+    """Score the CMU-trained checkpoints on every cross subject's H3.6M files, per action."""
+    from motionte_ros import checkpoint, evaluate
+    first = checkpoint.load(config.cross_checkpoints[0])
+    fps, input_frames, output_frames = first.fps, first.input_frames, first.output_frames
+    root = Path(config.data)
+    eval_config = evaluate.EvalConfig(horizons_ms=tuple(config.horizons_ms),
+                                      windows_per_action=config.cross_windows_per_action,
+                                      seed=config.seed)
+    per_action: Dict[str, Dict[str, Any]] = {}
+    for action in config.actions:
+        frames, lengths = [], []
+        for subject in config.cross_subjects:
+            for sub in (1, 2):
+                recording = h36m.read_h36m_expmap(action_file(root, subject, action, sub))
+                positions = preprocess.resample(recording.positions_m, recording.fps, fps)
+                normalized, _, _ = preprocess.normalize(positions)
+                frames.append(normalized.astype(np.float32))
+                lengths.append(len(normalized))
+        offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        windows = make_window_set(np.concatenate(frames), offsets, lengths, [-1] * len(lengths),
+                                  range(len(lengths)), input_frames, output_frames,
+                                  config.cross_stride_frames)
+        if len(windows) == 0:
+            raise ValueError(f'{action}: no H3.6M sequence fits a {input_frames} + '
+                             f'{output_frames} frame window at {fps:g} Hz')
+        per_action[action] = evaluate.run(config.cross_checkpoints, eval_config,
+                                          windows=windows, fps=fps)
+    names = list(next(iter(per_action.values()))['models'])
+    models = {}
+    for name in names:
+        rows = {a: r['models'][name]['average'] for a, r in per_action.items()}
+        models[name] = {'per_action': rows, 'average': {
+            h: float(np.mean([row[h] for row in rows.values()])) for h in config.horizons_ms},
+            'per_frame_mm': np.mean([r['models'][name]['per_frame_mm']
+                                     for r in per_action.values()], axis=0).tolist()}
+    return {'config': {'horizons_ms': list(config.horizons_ms)}, 'fps': fps,
+            'windows': int(sum(r['windows'] for r in per_action.values())),
+            'windows_per_action': {a: r['windows'] for a, r in per_action.items()},
+            'subjects': list(config.cross_subjects),
+            'checkpoints': {str(p): str(p) for p in config.cross_checkpoints},
+            'models': models}
+
+
+def run(config: H36MBenchmarkConfig, progress: bool = True) -> Dict[str, Any]:
+    """Train on the train subjects, score S5 (and the cross-dataset test if configured)."""
+    train_windows, test_windows = load_windows(config)
+    specs = with_zero_velocity(config.models)
+    results = native.train_and_score(
+        specs, train_windows, test_windows, config.input_frames, config.output_frames,
+        H36M_JOINTS, config.fps, config.horizons_ms, progress, config.save_dir or None)
+    results['config'] = {**to_dict(config), 'horizons_ms': list(config.horizons_ms)}
+    results['protocol'] = 'h36m'
+    if tuple(config.horizons_ms) == metrics.HORIZONS_MS:
+        results['published'] = {'MSR-GCN': {
+            'source': 'Dang et al. ICCV 2021 (Droliven/MSRGCN datas_in_paper.md)',
+            'rows': {'15 actions': dict(zip(config.horizons_ms, MSR_GCN_H36M_AVERAGE))}}}
+    results['best_temporal_encoder'] = best_temporal_encoder(results, results['training'])
+    if config.cross_checkpoints:
+        results['cross_dataset'] = cross_dataset(config)
+    return results
+
+
+def format_all(results: Dict[str, Any], config: H36MBenchmarkConfig) -> str:
+    """Return the protocol table and, if run, the cross-dataset table."""
+    from motionte_ros import evaluate
+    text = native.format_results(results, (
+        f'Human3.6M, train {list(config.train_subjects)}, test {config.test_subject}, '
+        f'{config.input_frames} -> {config.output_frames} frames at {config.fps:g} Hz, '
+        f"{results['train_windows']} training windows"))
+    if 'cross_dataset' in results:
+        cross = results['cross_dataset']
+        text += (f"\n\ncross-dataset: CMU-trained checkpoints on {cross['subjects']}, "
+                 f"standard body at {cross['fps']:g} Hz\n" + evaluate.format_table(cross))
+    return text
+
+
+def main(argv: Sequence[str] = None) -> int:
+    """Run `motionte benchmark h36m --data PATH [--config C.yaml] [--json J] [--png P]`."""
+    parser = argparse.ArgumentParser(prog='motionte benchmark h36m',
+                                     description=__doc__.split('\n')[1])
+    parser.add_argument('--data', help='the H3.6M exp-map dataset folder (S1/ ... S11/)')
+    parser.add_argument('--config', help='benchmark YAML (H36MBenchmarkConfig fields)')
+    parser.add_argument('--cross-checkpoint', nargs='*', default=None,
+                        help='CMU-trained checkpoints for the cross-dataset test')
+    parser.add_argument('--json', help='write the results to this JSON file')
+    parser.add_argument('--png', help='write the error-against-horizon figure here')
+    parser.add_argument('--quiet', action='store_true', help='no training progress')
+    args = parser.parse_args(argv)
+    config = load_yaml(H36MBenchmarkConfig, args.config) if args.config else \
+        H36MBenchmarkConfig()
+    overrides: Dict[str, Any] = {}
+    if args.data:
+        overrides['data'] = args.data
+    if args.cross_checkpoint is not None:
+        overrides['cross_checkpoints'] = args.cross_checkpoint
+    if overrides:
+        config = from_dict(H36MBenchmarkConfig, {**to_dict(config), **overrides})
+    try:
+        results = run(config, progress=not args.quiet)
+    except (FileNotFoundError, ValueError) as e:
+        print(f'motionte benchmark h36m: {e}', file=sys.stderr)
+        return 1
+    print(format_all(results, config))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(results, indent=2, default=str))
+    if args.png:
+        from motionte_ros import plots
+        curves: Dict[str, Any] = {n: r['average'] for n, r in results['models'].items()}
+        for name, r in results.get('cross_dataset', {}).get('models', {}).items():
+            curves[f'{name} (CMU-trained, standard body)'] = r['average']
+        plots.plot_error_vs_horizon(curves, args.png, title='Human3.6M (S5, 25 Hz)')
+    return 0

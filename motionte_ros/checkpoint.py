@@ -1,0 +1,217 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The self-describing checkpoint: one file holds everything needed to use a model.
+
+A checkpoint is a plain dict of plain Python values and tensors, loaded with
+`torch.load(..., weights_only=True)`, so a file can never run code.  Besides
+the weights it holds the model's name and config, the joint order, the frame
+rate, the normalisation, the class names with the action classifier, the
+training config, the metrics and where the training data came from.
+"""
+
+from dataclasses import dataclass, field
+import importlib.metadata
+import json
+from pathlib import Path
+from typing import Any, Dict, Optional, Tuple
+import xml.etree.ElementTree as ElementTree
+
+from motionte_ros import paths, skeleton
+from motionte_ros.config import from_dict, to_dict
+from motionte_ros.data.labels import CLASS_NAMES
+from motionte_ros.models import registry
+from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
+import torch
+from torch import nn
+
+FORMAT = 'motionte_checkpoint'
+FORMAT_VERSION = 1
+
+# How the model's inputs and outputs are normalised (the predictor applies it).
+NORMALISATION: Dict[str, str] = {
+    'root': 'root (pelvis) position subtracted from every joint, per frame',
+    'mean_pose': "the trial's mean root-relative pose subtracted",
+    'rotation': 'global rotation kept (not removed)',
+    'units': 'metres',
+    'frame': 'right-handed, Z up; rest pose faces +X, left is +Y',
+}
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that is missing or cannot be used: names the file and the problem."""
+
+    def __init__(self, path, problem: str):
+        super().__init__(f'{path}: {problem}')
+        self.path = path
+
+
+@dataclass
+class LoadedCheckpoint:
+    """A loaded checkpoint: the model in eval mode on CPU and its description."""
+
+    path: Path
+    model: nn.Module                  # eval mode, CPU
+    model_name: str                   # registry name, e.g. 'h_te'
+    model_config: Dict[str, Any]
+    joint_names: Tuple[str, ...]
+    fps: float                        # frame rate the model was trained at
+    input_frames: int                 # frames of one input window
+    output_frames: int                # frames predicted
+    normalisation: Dict[str, str]
+    class_names: Tuple[str, ...]
+    classifier: Optional[ActionClassifier]  # eval mode, or None when not trained
+    classifier_feature: str           # encoder feature the classifier reads
+    train_config: Dict[str, Any] = field(default_factory=dict)
+    metrics: Dict[str, Any] = field(default_factory=dict)
+    data_fingerprint: str = ''
+    data_summary: Dict[str, Any] = field(default_factory=dict)
+    package_version: str = ''
+    extra: Dict[str, Any] = field(default_factory=dict)  # e.g. history, MC-dropout calibration
+
+
+def package_version() -> str:
+    """Return the package version (installed metadata, else package.xml, else 'unknown')."""
+    try:
+        return importlib.metadata.version('motionte_ros')
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    xml = paths.find_file('package.xml')
+    if xml is not None:
+        return ElementTree.parse(xml).getroot().findtext('version') or 'unknown'
+    return 'unknown'
+
+
+def _plain(value):
+    """Return `value` as JSON-like plain Python (tuples become lists, numpy scalars numbers)."""
+    return json.loads(json.dumps(value, default=lambda v: v.item() if hasattr(v, 'item')
+                                 else str(v)))
+
+
+def save(path, model: nn.Module, fps: float, classifier: Optional[ActionClassifier] = None,
+         train_config: Optional[Dict[str, Any]] = None, metrics: Optional[Dict] = None,
+         data_fingerprint: str = '', data_summary: Optional[Dict] = None,
+         extra: Optional[Dict[str, Any]] = None) -> Path:
+    """Write a self-describing checkpoint of `model` (and classifier) to `path`."""
+    path = Path(path)
+    name = registry.name_of(model)
+    blob = {
+        'format': FORMAT,
+        'format_version': FORMAT_VERSION,
+        'model_name': name,
+        'model_config': _plain(registry.config_dict(model)),
+        'state_dict': {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
+        'joint_names': list(skeleton.JOINT_NAMES),
+        'fps': float(fps),
+        'input_frames': int(model.input_frames),
+        'output_frames': int(model.output_frames),
+        'normalisation': dict(NORMALISATION),
+        'class_names': list(CLASS_NAMES),
+        'classifier_config': _plain(to_dict(classifier.config)) if classifier else None,
+        'classifier_state': ({k: v.detach().cpu().clone()
+                              for k, v in classifier.state_dict().items()}
+                             if classifier else None),
+        'train_config': _plain(train_config or {}),
+        'metrics': _plain(metrics or {}),
+        'data_fingerprint': str(data_fingerprint),
+        'data_summary': _plain(data_summary or {}),
+        'package_version': package_version(),
+        'extra': _plain(extra or {}),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + '.tmp')
+    torch.save(blob, tmp)
+    tmp.replace(path)  # never leave a half-written checkpoint behind
+    return path
+
+
+def read_raw(path) -> Dict[str, Any]:
+    """Return the checkpoint dict of `path` after checking it is a motionte checkpoint."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(path, 'no such checkpoint file')
+    try:
+        blob = torch.load(path, map_location='cpu', weights_only=True)
+    except Exception as e:  # noqa: B902 - any failure of an untrusted file is the same error
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise CheckpointError(path, 'not a loadable plain-data checkpoint (torch.load with '
+                              f'weights_only=True refused it): {first}') from e
+    if not isinstance(blob, dict) or blob.get('format') != FORMAT:
+        raise CheckpointError(path, f'not a motionte checkpoint (no format={FORMAT!r} entry)')
+    version = blob.get('format_version')
+    if version != FORMAT_VERSION:
+        raise CheckpointError(path, f'checkpoint format version {version!r}, this package '
+                              f'reads version {FORMAT_VERSION}')
+    missing = sorted({'model_name', 'model_config', 'state_dict', 'joint_names', 'fps',
+                      'input_frames', 'output_frames', 'class_names'} - set(blob))
+    if missing:
+        raise CheckpointError(path, f'checkpoint lacks entries {missing}')
+    return blob
+
+
+def load(path) -> LoadedCheckpoint:
+    """Load a checkpoint file into a LoadedCheckpoint (model in eval mode on CPU)."""
+    path = Path(path)
+    blob = read_raw(path)
+    joints = tuple(blob['joint_names'])
+    if joints != skeleton.JOINT_NAMES:
+        diff = [f'{i}: {a!r} != {b!r}' for i, (a, b) in
+                enumerate(zip(joints, skeleton.JOINT_NAMES)) if a != b]
+        raise CheckpointError(path, f'joint names differ from the standard body '
+                              f'({len(joints)} vs {skeleton.NUM_JOINTS} joints; '
+                              f'{diff[:3]})')
+    name = blob['model_name']
+    if name not in registry.MODELS:
+        raise CheckpointError(path, f'unknown model name {name!r}; this package knows '
+                              f'{sorted(registry.MODELS)}')
+    try:
+        model = registry.build(name, blob['model_config'])
+    except (ValueError, TypeError, AssertionError) as e:
+        raise CheckpointError(path, f'bad config for model {name!r}: {e}') from e
+    try:
+        model.load_state_dict(blob['state_dict'], strict=True)
+    except RuntimeError as e:
+        raise CheckpointError(path, f'weights do not fit model {name!r} '
+                              f'(shape or key mismatch): {e}') from e
+    if (model.input_frames, model.output_frames) != (blob['input_frames'],
+                                                     blob['output_frames']):
+        raise CheckpointError(path, f"input/output frames {blob['input_frames']}/"
+                              f"{blob['output_frames']} disagree with the model config")
+    class_names = tuple(blob['class_names'])
+    classifier = None
+    feature = ''
+    if blob.get('classifier_state') is not None:
+        try:
+            config = from_dict(ClassifierConfig, blob['classifier_config'])
+            classifier = ActionClassifier(config)
+            classifier.load_state_dict(blob['classifier_state'], strict=True)
+        except (ValueError, TypeError, RuntimeError) as e:
+            raise CheckpointError(path, f'bad action classifier: {e}') from e
+        if config.num_classes != len(class_names):
+            raise CheckpointError(path, f'classifier has {config.num_classes} outputs but '
+                                  f'{len(class_names)} class names')
+        classifier.eval()
+        feature = config.feature
+    return LoadedCheckpoint(
+        path=path, model=model.eval(), model_name=name, model_config=blob['model_config'],
+        joint_names=joints, fps=float(blob['fps']), input_frames=int(blob['input_frames']),
+        output_frames=int(blob['output_frames']),
+        normalisation=dict(blob.get('normalisation') or {}), class_names=class_names,
+        classifier=classifier, classifier_feature=feature,
+        train_config=blob.get('train_config') or {}, metrics=blob.get('metrics') or {},
+        data_fingerprint=blob.get('data_fingerprint', ''),
+        data_summary=blob.get('data_summary') or {},
+        package_version=blob.get('package_version', ''),
+        extra=blob.get('extra') or {})

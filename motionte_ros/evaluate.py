@@ -1,0 +1,212 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Score checkpoints and the baselines: `motionte evaluate --checkpoint A.pt [B.pt ...]`.
+
+The error is MPJPE in millimetres (metrics.py) at 80, 160, 320, 400, 560 and
+1000 ms, on fixed, seeded windows of the subject-disjoint test split at the
+dataset's 60 Hz on the standard body: at most `windows_per_action` windows
+of each action, drawn with `seed`.  Errors are reported per action and
+averaged over actions (each action weighs the same).  The zero-velocity and
+constant-velocity baselines are always scored beside the models.
+"""
+
+import argparse
+from collections import Counter
+from dataclasses import dataclass, field
+import json
+from pathlib import Path
+import sys
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from motionte_ros import checkpoint, metrics
+from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.data.labels import CLASS_NAMES, OTHER
+from motionte_ros.models import registry
+import numpy as np
+import torch
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Which windows are scored and at which horizons."""
+
+    data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
+    split: str = 'test'                  # the subject-disjoint split scored
+    horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
+    windows_per_action: int = 500        # at most this many seeded windows per action (0: all)
+    seed: int = 0                        # seeds the choice of windows
+    batch_size: int = 500                # windows per forward pass
+    num_threads: int = 2                 # CPU threads
+
+
+def action_name(label: int) -> str:
+    """Return the class name of a label index (OTHER for -1)."""
+    return CLASS_NAMES[label] if label >= 0 else OTHER
+
+
+def select_windows(labels: np.ndarray, windows_per_action: int, seed: int) -> np.ndarray:
+    """Return sorted indices of at most `windows_per_action` seeded windows per action."""
+    labels = np.asarray(labels)
+    rng = np.random.default_rng(seed)
+    chosen = []
+    for label in sorted(set(labels.tolist())):
+        idx = np.flatnonzero(labels == label)
+        if 0 < windows_per_action < len(idx):
+            idx = rng.choice(idx, size=windows_per_action, replace=False)
+        chosen.append(idx)
+    return np.sort(np.concatenate(chosen)) if chosen else np.zeros(0, dtype=np.int64)
+
+
+@torch.no_grad()
+def score(models: Dict[str, torch.nn.Module], windows, indices: np.ndarray, fps: float,
+          horizons_ms: Sequence[float] = metrics.HORIZONS_MS,
+          batch_size: int = 500) -> Dict[str, Dict[str, Any]]:
+    """Return per model: MPJPE by horizon per action, their average and per-frame curve."""
+    labels = np.asarray(windows.labels)[indices]
+    actions = sorted({action_name(int(k)) for k in labels})
+    preds = {name: [] for name in models}
+    targets = []
+    for i in range(0, len(indices), batch_size):
+        x, y = windows.gather(indices[i:i + batch_size])
+        x = torch.from_numpy(np.ascontiguousarray(x))
+        targets.append(torch.from_numpy(np.ascontiguousarray(y)))
+        for name, model in models.items():
+            preds[name].append(model.eval()(x))
+    target = torch.cat(targets)  # (N, T_out, J, 3)
+    out = {}
+    for name in models:
+        pred = torch.cat(preds[name])
+        per_action = {}
+        for action in actions:
+            mask = torch.from_numpy(np.array([action_name(int(k)) == action for k in labels]))
+            per_action[action] = metrics.mpjpe_at_horizons_mm(pred[mask], target[mask], fps,
+                                                              horizons_ms)
+        average = {ms: float(np.mean([per_action[a][ms] for a in actions]))
+                   for ms in horizons_ms}
+        per_frame = metrics.mpjpe_per_frame_mm(pred, target)
+        out[name] = {'average': average, 'per_action': per_action,
+                     'per_frame_mm': per_frame.tolist()}
+    return out
+
+
+def load_test_windows(config: EvalConfig, progress: bool = False):
+    """Return the test WindowSet and its fps from the dataset the config describes."""
+    from motionte_ros.data.dataset import build_dataset, DataConfig
+    data_config = from_dict(DataConfig, config.data, where='data')
+    ds = build_dataset(data_config, progress=progress)
+    return ds.windows(config.split), float(data_config.fps), ds.fingerprint
+
+
+def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=None,
+        fps: Optional[float] = None, progress: bool = False) -> Dict[str, Any]:
+    """Score checkpoints and the baselines on seeded test windows; return the results."""
+    torch.set_num_threads(config.num_threads)
+    loaded = [checkpoint.load(p) for p in checkpoint_paths]
+    fingerprint = ''
+    if windows is None:
+        windows, fps, fingerprint = load_test_windows(config, progress)
+    assert fps is not None, 'pass the fps of the windows'
+    input_frames, output_frames = windows.input_frames, windows.output_frames
+    models: Dict[str, torch.nn.Module] = {}
+    for name in registry.BASELINES:
+        models[name] = registry.build(name, {'input_frames': input_frames,
+                                             'output_frames': output_frames})
+    for ckpt in loaded:
+        if abs(ckpt.fps - fps) > 1e-6 or (ckpt.input_frames, ckpt.output_frames) != (
+                input_frames, output_frames):
+            raise ValueError(f'{ckpt.path}: model is {ckpt.input_frames}->'
+                             f'{ckpt.output_frames} frames at {ckpt.fps} Hz, the test windows '
+                             f'{input_frames}->{output_frames} at {fps} Hz')
+        label = _unique_label(models, ckpt)
+        models[label] = ckpt.model
+    indices = select_windows(windows.labels, config.windows_per_action, config.seed)
+    assert len(indices) > 0, 'no test windows to score'
+    results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size)
+    counts = Counter(action_name(int(k)) for k in np.asarray(windows.labels)[indices])
+    return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint,
+            'windows': int(len(indices)), 'windows_per_action': dict(sorted(counts.items())),
+            'checkpoints': {_label_of(models, c): str(c.path) for c in loaded},
+            'models': results}
+
+
+def _unique_label(models, ckpt) -> str:
+    label = Path(ckpt.path).stem
+    while label in models:
+        label += "'"
+    return label
+
+
+def _label_of(models, ckpt) -> str:
+    return next(name for name, m in models.items() if m is ckpt.model)
+
+
+def _at(values: Dict, horizon) -> float:
+    """Return values[horizon], also when JSON has turned the keys into strings."""
+    return values[horizon] if horizon in values else values[str(horizon)]
+
+
+def format_table(results: Dict[str, Any]) -> str:
+    """Return the averaged and per-action MPJPE tables as text."""
+    horizons = list(results['config']['horizons_ms'])
+    names = list(results['models'])
+    width = max(len(n) for n in names) + 2
+    head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
+    lines = [f"MPJPE (mm), average over actions, {results['windows']} windows at "
+             f"{results['fps']:g} Hz; horizon (ms):", head]
+    for name in names:
+        avg = results['models'][name]['average']
+        lines.append(f'{name:<{width}}' + ''.join(f'{_at(avg, h):8.1f}' for h in horizons))
+    for action, count in results['windows_per_action'].items():
+        lines += ['', f'{action} ({count} windows)', head]
+        for name in names:
+            row = results['models'][name]['per_action'][action]
+            lines.append(f'{name:<{width}}' + ''.join(f'{_at(row, h):8.1f}' for h in horizons))
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    """Run `motionte evaluate --checkpoint A.pt [B.pt ...] [--json PATH] [--png PATH]`."""
+    parser = argparse.ArgumentParser(prog='motionte evaluate',
+                                     description=__doc__.split('\n')[1])
+    parser.add_argument('--checkpoint', nargs='+', required=True, help='checkpoint files')
+    parser.add_argument('--config', help='evaluation YAML (fields of EvalConfig)')
+    parser.add_argument('--json', help='write the results to this JSON file')
+    parser.add_argument('--png', help='write the error-against-horizon figure here')
+    parser.add_argument('--windows-per-action', type=int, help='override the config')
+    args = parser.parse_args(argv)
+    config = load_yaml(EvalConfig, args.config) if args.config else EvalConfig()
+    if args.windows_per_action is not None:
+        config = from_dict(EvalConfig, {**to_dict(config),
+                                        'windows_per_action': args.windows_per_action})
+    try:
+        results = run(args.checkpoint, config, progress=True)
+    except (checkpoint.CheckpointError, ValueError, FileNotFoundError) as e:
+        print(f'motionte evaluate: {e}', file=sys.stderr)
+        return 1
+    print(format_table(results))
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2))
+    if args.png:
+        from motionte_ros import plots
+        plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},
+                                    args.png)
+    return 0
+
+
+def averages(results: Dict[str, Any]) -> Dict[str, List[float]]:
+    """Return {model: [average MPJPE at each horizon]} from run()'s results."""
+    horizons = results['config']['horizons_ms']
+    return {n: [_at(r['average'], h) for h in horizons] for n, r in results['models'].items()}

@@ -1,0 +1,184 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What every temporal encoder shares: shape checks, input dropout, decoder, residual.
+
+A temporal encoder maps the last window of normalised poses (B, T_in, 24, 3)
+to the next window (B, T_out, 24, 3).  Poses are metres, Z up, root removed
+per frame and the trial's mean pose subtracted.  Each model builds its own
+encoder (`encode`) up to the 100-unit bottleneck; the decoder
+bottleneck -> upper (sigmoid) -> output (linear) is the same for all.
+
+Named options beyond the paper (all off by default): `residual` adds the
+last observed pose to the decoder's output, so the network predicts
+offsets; `relative_input` feeds the encoder the window minus its last pose;
+`input_scale` sets network units per metre; `activation` 'tanh' replaces
+the paper's sigmoid; `init` 'xavier' replaces the sparse Gaussian one.
+
+Input dropout: the paper trains with "increasing input dropout".  We read it
+as one dropout probability on the input coordinates that the trainer raises
+linearly over the epochs, from `input_dropout_start` to `input_dropout_end`
+(0.1 -> 0.3); a dropped unit is one joint in one frame (`drop_joints`).
+At inference dropout is off; Monte-Carlo dropout
+(models/uncertainty.py) switches it on at the final probability.
+"""
+
+import math
+from typing import Dict, Tuple
+
+from motionte_ros import skeleton
+import torch
+from torch import nn
+
+NUM_COORDS = skeleton.NUM_JOINTS * 3  # 72 numbers per frame
+# Hidden-layer nonlinearities: 'sigmoid' is the paper's; 'tanh' is a named modern option.
+ACTIVATIONS = {'sigmoid': torch.sigmoid, 'tanh': torch.tanh}
+
+
+def init_weight_(weight: torch.Tensor, bias: torch.Tensor, scheme: str,
+                 generator: torch.Generator) -> None:
+    """
+    Initialise a weight laid out (G, out, in) and its bias in place.
+
+    'sparse_gaussian': the paper's sparse initialisation (Martens 2010): each
+    output unit gets at most 15 non-zero incoming weights drawn from N(0, 1),
+    biases zero.  'xavier': Glorot-uniform weights, zero biases (modern recipe).
+    """
+    assert weight.dim() == 3, f'expected a (G, out, in) weight, got {tuple(weight.shape)}'
+    fan_out, fan_in = weight.shape[1:]
+    with torch.no_grad():
+        if scheme == 'sparse_gaussian':
+            k = min(15, fan_in)
+            idx = torch.rand(weight.shape, generator=generator).topk(k, dim=-1).indices
+            values = torch.randn(idx.shape, generator=generator)
+            weight.copy_(torch.zeros_like(weight).scatter(-1, idx, values))
+        elif scheme == 'xavier':
+            bound = math.sqrt(6.0 / (fan_in + fan_out))
+            weight.copy_(torch.empty(weight.shape).uniform_(-bound, bound,
+                                                            generator=generator))
+        else:
+            raise ValueError(f"unknown init {scheme!r}; expected 'sparse_gaussian' or 'xavier'")
+        bias.zero_()
+
+
+def drop_joints(x: torch.Tensor, p: float) -> torch.Tensor:
+    """
+    Drop whole joints of single frames of (B, T, J, 3) with probability `p`.
+
+    All three coordinates of a joint in a frame go together (a missing
+    marker), and the kept ones are scaled by 1 / (1 - p) as in inverted
+    dropout.  One random number per joint and frame is also 3x cheaper
+    than per-coordinate dropout, which dominated a CPU training step.
+    """
+    assert 0.0 <= p < 1.0, f'dropout probability must lie in [0, 1), got {p}'
+    if p == 0.0:
+        return x
+    keep = torch.rand(x.shape[:-1] + (1,), device=x.device) >= p  # (B, T, J, 1)
+    return x * keep.to(x.dtype) * (1.0 / (1.0 - p))
+
+
+class GroupedLinear(nn.Module):
+    """G independent linear maps applied as one batched einsum: (B, G, in) -> (B, G, out)."""
+
+    def __init__(self, groups: int, in_features: int, out_features: int):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(groups, in_features, out_features))
+        self.bias = nn.Parameter(torch.zeros(groups, out_features))
+        bound = 1.0 / math.sqrt(in_features)
+        nn.init.uniform_(self.weight, -bound, bound)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Apply group g's map to x[:, g]."""
+        assert x.dim() == 3 and x.shape[1:] == self.weight.shape[:2], \
+            f'expected (B, {self.weight.shape[0]}, {self.weight.shape[1]}), got {tuple(x.shape)}'
+        return torch.baddbmm(self.bias.unsqueeze(1), x.transpose(0, 1),
+                             self.weight).transpose(0, 1)  # (B, G, out)
+
+
+class TemporalEncoder(nn.Module):
+    """Base class: input checks, input dropout, shared decoder and optional residual."""
+
+    def __init__(self, input_frames: int, output_frames: int, bottleneck_units: int,
+                 upper_units: int, residual: bool, input_dropout: float,
+                 num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
+                 activation: str = 'sigmoid', relative_input: bool = False):
+        super().__init__()
+        # Joints per frame: the standard body's 24, or a benchmark's native joint set.
+        self.num_joints = num_joints
+        assert input_frames > 0 and output_frames > 0, 'frame counts must be positive'
+        self.input_frames = input_frames
+        self.output_frames = output_frames
+        self.residual = residual
+        self.input_dropout = input_dropout  # set by the trainer's schedule
+        assert input_scale > 0, f'input scale must be positive, got {input_scale}'
+        self.input_scale = input_scale  # network units per metre, of inputs and outputs
+        if activation not in ACTIVATIONS:
+            raise ValueError(f'unknown activation {activation!r}; expected one of '
+                             f'{sorted(ACTIVATIONS)}')
+        self.act = ACTIVATIONS[activation]  # every hidden layer but the bottleneck
+        self.relative_input = relative_input
+        self.upper = nn.Linear(bottleneck_units, upper_units)
+        self.output = nn.Linear(upper_units, output_frames * num_joints * 3)
+
+    def encode(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """Return hidden features (each (B, D)) including 'lower' and 'bottleneck'."""
+        raise NotImplementedError
+
+    def init_weights(self, scheme: str, seed: int = 0) -> None:
+        """Initialise every weight with `scheme` ('sparse_gaussian' or 'xavier')."""
+        generator = torch.Generator().manual_seed(seed)
+        for module in self.modules():
+            if isinstance(module, (nn.Linear, nn.Conv1d)):  # (out, in[, width])
+                w = module.weight.data.reshape(1, module.weight.shape[0], -1)
+                init_weight_(w, module.bias.data, scheme, generator)
+                module.weight.data.copy_(w.reshape(module.weight.shape))
+            elif isinstance(module, GroupedLinear):  # (G, in, out)
+                w = module.weight.data.transpose(1, 2).contiguous()
+                init_weight_(w, module.bias.data, scheme, generator)
+                module.weight.data.copy_(w.transpose(1, 2))
+
+    def check_input(self, x: torch.Tensor) -> None:
+        """Raise if `x` is not (B, input_frames, num_joints, 3) floating point."""
+        expected = (self.input_frames, self.num_joints, 3)
+        assert x.dim() == 4 and tuple(x.shape[1:]) == expected, \
+            f'expected input (B, {expected[0]}, {expected[1]}, 3), got {tuple(x.shape)}'
+        assert x.is_floating_point(), f'expected a floating point input, got {x.dtype}'
+
+    def forward_with_features(self, x: torch.Tensor, dropout: bool = None
+                              ) -> Tuple[torch.Tensor, Dict[str, torch.Tensor]]:
+        """Return the next window (B, T_out, 24, 3) and the hidden features."""
+        self.check_input(x)
+        active = self.training if dropout is None else dropout
+        last = x[:, -1:]  # (B, 1, J, 3)
+        # Residual variant: the decoder predicts offsets from the last pose;
+        # with relative_input the encoder sees the window relative to that pose.
+        x_in = (x - last) if self.relative_input else x
+        x_in = drop_joints(x_in, self.input_dropout) if active else x_in
+        feats = self.encode(x_in * self.input_scale)
+        feats['upper'] = self.act(self.upper(feats['bottleneck']))
+        out = self.output(feats['upper']).view(
+            x.shape[0], self.output_frames, self.num_joints, 3)  # (B, T_out, J, 3)
+        out = out * (1.0 / self.input_scale)
+        if self.residual:
+            out = out + last
+        return out, feats
+
+    def forward(self, x: torch.Tensor, dropout: bool = None) -> torch.Tensor:
+        """Map the last window (B, T_in, 24, 3) to the next one (B, T_out, 24, 3)."""
+        return self.forward_with_features(x, dropout)[0]
+
+    def features(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """Return the hidden layers, each (B, D): at least 'lower', 'bottleneck', 'upper'."""
+        return self.forward_with_features(x, dropout=False)[1]

@@ -1,0 +1,465 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The pure online predictor: per-body buffers, resampling, normalisation, batched inference.
+
+Frames of tracked bodies arrive one at a time (`add_frame`) at any rate and
+with jitter; each body keeps a bounded ring buffer of raw frames.  `step`
+resamples every due body's buffer by timestamp to the model's frame rate
+(data.preprocess.interpolate_at), normalises the window as the model expects
+and runs one batched forward pass for all of them.  See docs/predictor.md.
+
+Normalisation online: the root (pelvis) is removed per frame as offline.
+The paper subtracts the whole trial's mean pose, which is unknown online;
+here a running mean of the body's root-relative poses since its buffer was
+last reset stands in for it ('running'), or the mean of the current window
+('window').  Joints reported missing (confidence <= min_confidence, NaN or
+infinite, or absent from the joint names) are zeroed in the normalised
+input, i.e. after the mean subtraction, as in the paper's missing-limb
+experiment; they do not enter the running mean.
+"""
+
+from collections import Counter, deque, OrderedDict
+from dataclasses import dataclass
+import math
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from motionte_ros import skeleton
+from motionte_ros import trackers
+from motionte_ros.data.preprocess import interpolate_at
+from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
+from motionte_ros.models.uncertainty import calibration_scale
+import numpy as np
+import torch
+
+NS_PER_S = 1_000_000_000
+ACCEPTED = 'accepted'
+# Frames that reset their body's buffer and are then accepted as its first frame.
+RESET_REASONS: Tuple[str, ...] = ('reset_gap', 'reset_backwards', 'reset_frame_id')
+# Frames that are dropped and counted.
+DROP_REASONS: Tuple[str, ...] = (
+    'empty', 'length_mismatch', 'duplicate_joint_names', 'unknown_joint_names',
+    'root_missing', 'bad_stamp', 'future_stamp', 'repeated_stamp', 'too_frequent',
+    'bad_body_id')
+WARMUP_POLICIES: Tuple[str, ...] = ('wait', 'pad')
+MEAN_POSE_POLICIES: Tuple[str, ...] = ('running', 'window')
+
+_J = skeleton.NUM_JOINTS
+_VALID = slice(3 * _J, 4 * _J)     # columns of a buffer row: centred (72) | valid (24) | root (3)
+_ROOT = slice(4 * _J, 4 * _J + 3)
+_ROW = 4 * _J + 3
+_MAX_STAMP_NS = 2 ** 62  # stamps must fit int64 arithmetic
+_MAX_FORGOTTEN = 1000    # evicted body ids kept for forget_stale to report
+
+
+@dataclass(frozen=True)
+class PredictorConfig:
+    """How the online predictor buffers, normalises and schedules bodies."""
+
+    max_bodies: int = 10                  # bodies tracked at once; least recently seen evicted
+    stale_timeout_s: float = 1.0          # a body without data for this long is forgotten
+    max_gap_s: float = 0.5                # a longer gap between two frames resets the buffer
+    max_future_s: float = 0.5             # stamps further ahead of `now` are dropped
+    max_input_rate_hz: float = 250.0      # frames closer than 1 / this are dropped (bounds memory)
+    warmup: str = 'pad'                   # before a full window: 'wait', or 'pad' (first frame)
+    min_warmup_s: float = 0.25            # 'pad': observed span needed before the first forecast
+    mean_pose: str = 'running'            # 'running' mean since the last reset, or 'window'
+    mean_pose_max_frames: int = 6000      # the running mean turns into an EMA over this many
+    min_confidence: float = 0.0           # a joint with confidence <= this is missing
+    max_abs_position_m: float = 100.0     # larger coordinates are treated as missing
+    forecast_interval_s: float = 0.0      # least stamp time between two forecasts of a body
+    extrapolate_root: bool = False        # move the root on at its last velocity
+    root_velocity_window_s: float = 0.1   # span over which that velocity is measured
+    feature_layers: Tuple[str, ...] = ()  # model layers returned per body ('bottleneck', ...)
+    classify: bool = False                # return action probabilities (needs a classifier)
+    uncertainty_samples: int = 0          # Monte-Carlo dropout passes; 0 = off, else >= 2
+    joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
+    max_name_tuples: int = 64             # joint-name tuples whose index maps are cached
+    max_body_id_length: int = 256         # longer body ids are dropped
+
+    def __post_init__(self):
+        """Check the values; raise ValueError naming the bad one."""
+        checks = [
+            (self.max_bodies >= 1, 'max_bodies must be >= 1'),
+            (self.stale_timeout_s > 0, 'stale_timeout_s must be > 0'),
+            (self.max_gap_s > 0, 'max_gap_s must be > 0'),
+            (self.max_future_s >= 0, 'max_future_s must be >= 0'),
+            (self.max_input_rate_hz > 0, 'max_input_rate_hz must be > 0'),
+            (self.warmup in WARMUP_POLICIES, f'warmup must be one of {WARMUP_POLICIES}'),
+            (self.min_warmup_s >= 0, 'min_warmup_s must be >= 0'),
+            (self.mean_pose in MEAN_POSE_POLICIES,
+             f'mean_pose must be one of {MEAN_POSE_POLICIES}'),
+            (self.mean_pose_max_frames >= 1, 'mean_pose_max_frames must be >= 1'),
+            (self.max_abs_position_m > 0, 'max_abs_position_m must be > 0'),
+            (self.forecast_interval_s >= 0, 'forecast_interval_s must be >= 0'),
+            (self.root_velocity_window_s > 0, 'root_velocity_window_s must be > 0'),
+            (self.uncertainty_samples == 0 or self.uncertainty_samples >= 2,
+             'uncertainty_samples must be 0 (off) or >= 2'),
+            (self.max_name_tuples >= 1, 'max_name_tuples must be >= 1'),
+            (len(self.joint_mapping) in (1, _J),
+             f'joint_mapping must be one preset name or {_J} entries'),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f'PredictorConfig: {message}')
+
+    def mapping(self) -> trackers.JointMapping:
+        """Return the joint mapping named by `joint_mapping`."""
+        spec = self.joint_mapping
+        return trackers.mapping_for(spec[0] if len(spec) == 1 else spec)
+
+
+@dataclass(frozen=True)
+class BodyOutput:
+    """One body's forecast and what goes with it."""
+
+    body_id: str
+    stamp_ns: int                   # capture time of the newest observed frame
+    frame_id: str                   # the input's frame; forecast_m is expressed in it
+    frame_period_ns: int            # forecast frame k (0-based) is at stamp + (k + 1) period
+    forecast_m: np.ndarray          # (K, 24, 3) float32, root translation restored
+    uncertainty_m: Optional[np.ndarray]  # (K, 24, 3) float32 per-axis std, or None
+    features: Dict[str, np.ndarray]      # layer -> (D,) float32
+    action_probabilities: Optional[np.ndarray]  # (M,) float32, or None
+    observed_m: np.ndarray          # (24, 3) newest observed pose, NaN where missing
+    padded: bool                    # the window was padded with the first frame (warm-up)
+
+
+class _Body:
+    """Ring buffer of one body's raw frames (root-relative), plus its running mean pose."""
+
+    def __init__(self, capacity: int, frame_id: str):
+        self.frame_id = frame_id
+        self.times_ns = np.zeros(capacity, dtype=np.int64)
+        self.rows = np.zeros((capacity, _ROW))  # centred (72) | valid (24) | root (3)
+        self.head = 0   # next slot to write
+        self.count = 0
+        self.mean_m = np.zeros((_J, 3))
+        self.mean_count = np.zeros(_J)
+        self.last_seen_ns = 0
+        self.last_forecast_stamp_ns: Optional[int] = None
+        self.dirty = False
+        self.observed_m = np.full((_J, 3), np.nan)
+
+    def reset(self, frame_id: str) -> None:
+        self.frame_id = frame_id
+        self.count = 0
+        self.mean_m[:] = 0.0
+        self.mean_count[:] = 0.0
+        self.last_forecast_stamp_ns = None
+
+    @property
+    def last_stamp_ns(self) -> int:
+        return int(self.times_ns[(self.head - 1) % len(self.times_ns)])
+
+    @property
+    def first_stamp_ns(self) -> int:
+        return int(self.times_ns[(self.head - self.count) % len(self.times_ns)])
+
+    def push(self, stamp_ns: int, centred: np.ndarray, valid: np.ndarray, root: np.ndarray,
+             mean_max_frames: int) -> None:
+        row = self.rows[self.head]
+        row[:3 * _J] = centred.reshape(-1)
+        row[_VALID] = valid
+        row[_ROOT] = root
+        self.times_ns[self.head] = stamp_ns
+        self.head = (self.head + 1) % len(self.times_ns)
+        self.count = min(self.count + 1, len(self.times_ns))
+        # Per-joint running mean over valid observations; an EMA once the count is capped.
+        self.mean_count = np.minimum(self.mean_count + valid, mean_max_frames)
+        rate = np.where(valid, 1.0 / np.maximum(self.mean_count, 1.0), 0.0)
+        self.mean_m += rate[:, None] * (centred - self.mean_m)
+        self.observed_m = np.where(valid[:, None], centred + root, np.nan)
+        self.dirty = True
+
+    def ordered(self, since_ns: int) -> Tuple[np.ndarray, np.ndarray]:
+        """Return (times_ns (n,), rows (n, 99)), oldest first, from the last frame <= since_ns."""
+        idx = (self.head - self.count + np.arange(self.count)) % len(self.times_ns)
+        times_ns = self.times_ns[idx]
+        first = max(int(np.searchsorted(times_ns, since_ns, side='right')) - 1, 0)
+        return times_ns[first:], self.rows[idx[first:]]
+
+
+class Predictor:
+    """Online forecasts for many tracked bodies from one loaded checkpoint."""
+
+    def __init__(self, checkpoint, config: PredictorConfig = PredictorConfig()):
+        """Wrap a checkpoint.LoadedCheckpoint; raise ValueError if the config does not fit it."""
+        self.config = config
+        self.checkpoint = checkpoint
+        self.model = checkpoint.model.eval()
+        # Per-frame spread scale fitted by `motionte represent calibrate` (None: raw spread).
+        self._spread_scale = calibration_scale(getattr(checkpoint, 'extra', None),
+                                               config.uncertainty_samples)
+        self.model_name = checkpoint.model_name
+        self.fps = float(checkpoint.fps)
+        self.input_frames = int(checkpoint.input_frames)
+        self.output_frames = int(checkpoint.output_frames)
+        self.class_names = tuple(checkpoint.class_names)
+        self.frame_period_ns = int(round(NS_PER_S / self.fps))
+        self._mapping = config.mapping()
+        self._names: 'OrderedDict[tuple, object]' = OrderedDict()  # name tuple -> map or reason
+        self._bodies: 'OrderedDict[str, _Body]' = OrderedDict()    # least recently seen first
+        self._forgotten = deque(maxlen=_MAX_FORGOTTEN)  # evicted, until forget_stale reports
+        window_s = (self.input_frames - 1) / self.fps
+        self._capacity = int(math.ceil(window_s * config.max_input_rate_hz)) + 4
+        self._min_step_ns = int(NS_PER_S / config.max_input_rate_hz)
+        self._period_s = 1.0 / self.fps
+        # Query times of one window relative to its newest frame, (T,) seconds.
+        self._query_s = (np.arange(self.input_frames) - (self.input_frames - 1)) / self.fps
+        self._window_ns = int(np.floor(self._query_s[0] * NS_PER_S)) - 1  # < 0
+        self._root_lag = int(np.clip(round(config.root_velocity_window_s * self.fps), 1,
+                                     self.input_frames - 1))
+        self._future_k = np.arange(1, self.output_frames + 1) / self.fps  # (K,) s
+        self.counts: Counter = Counter()
+        self.last_inference_s = 0.0
+        self._check_model()
+
+    def _check_model(self) -> None:
+        cfg = self.config
+        has_features = hasattr(self.model, 'forward_with_features')
+        if (cfg.feature_layers or cfg.classify) and not has_features:
+            raise ValueError(f'model {self.model_name!r} has no hidden features; '
+                             'feature_layers and classify need a temporal encoder')
+        if cfg.classify and self.checkpoint.classifier is None:
+            raise ValueError(f'{self.checkpoint.path}: classify is on but the checkpoint has '
+                             'no action classifier')
+        if cfg.uncertainty_samples and getattr(self.model, 'input_dropout', 0.0) <= 0.0:
+            raise ValueError(f'model {self.model_name!r} has no input dropout; '
+                             'uncertainty_samples needs one (set it to 0)')
+        # One dummy forward checks the layers exist and warms up torch's kernels.
+        x = torch.zeros(1, self.input_frames, _J, 3)
+        with torch.inference_mode():
+            if has_features:
+                _, feats = self.model.forward_with_features(x, dropout=False)
+                unknown = [name for name in cfg.feature_layers if name not in feats]
+                if unknown:
+                    raise ValueError(f'model {self.model_name!r} has no layers {unknown}; '
+                                     f'it has {sorted(feats)}')
+            else:
+                self.model(x)
+
+    # ---------------------------------------------------------------- input
+
+    def _compiled(self, joint_names: tuple):
+        if not all(isinstance(n, str) for n in joint_names):
+            return 'unknown_joint_names'
+        entry = self._names.get(joint_names)
+        if entry is None:
+            try:
+                entry = trackers.compile_mapping(self._mapping, joint_names)
+            except trackers.MappingError as e:
+                entry = e.reason
+            self._names[joint_names] = entry
+            if len(self._names) > self.config.max_name_tuples:
+                self._names.popitem(last=False)
+        else:
+            self._names.move_to_end(joint_names)
+        return entry
+
+    def _drop(self, reason: str) -> str:
+        self.counts['drop/' + reason] += 1
+        return reason
+
+    def add_frame(self, body_id: str, stamp_ns: int, frame_id: str,
+                  joint_names: Sequence[str], positions_m, confidence=None,
+                  now_ns: Optional[int] = None) -> str:
+        """
+        Buffer one observed frame; return ACCEPTED, a reset reason (accepted) or a drop reason.
+
+        positions_m: (N, 3) metres in frame_id, one row per joint name;
+        confidence: (N,) in [0, 1] or None (all valid); now_ns: arrival time
+        on the caller's clock (defaults to stamp_ns), for the future-stamp
+        check and staleness.
+        """
+        cfg = self.config
+        if not isinstance(body_id, str) or len(body_id) > cfg.max_body_id_length:
+            return self._drop('bad_body_id')
+        names = tuple(joint_names)
+        if not names:
+            return self._drop('empty')
+        try:
+            positions = np.asarray(positions_m, dtype=np.float64)
+            if confidence is not None:
+                confidence = np.asarray(confidence, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            return self._drop('length_mismatch')
+        if positions.shape != (len(names), 3):
+            return self._drop('length_mismatch')
+        if confidence is not None and confidence.size == 0:
+            confidence = None
+        if confidence is not None and confidence.shape != (len(names),):
+            return self._drop('length_mismatch')
+        stamp_ns = int(stamp_ns)
+        now_ns = stamp_ns if now_ns is None else int(now_ns)
+        if not 0 < stamp_ns < _MAX_STAMP_NS:
+            return self._drop('bad_stamp')
+        if stamp_ns > now_ns + cfg.max_future_s * NS_PER_S:
+            return self._drop('future_stamp')
+        mapping = self._compiled(names)
+        if isinstance(mapping, str):
+            return self._drop(mapping)
+        with np.errstate(invalid='ignore'):
+            valid = np.all(np.abs(positions) <= cfg.max_abs_position_m, axis=1)  # NaN: False
+            if confidence is not None:
+                valid &= confidence > cfg.min_confidence
+        mapped, mapped_valid = mapping.apply(positions, valid)  # (24, 3), (24,)
+        if not mapped_valid[0]:
+            return self._drop('root_missing')
+
+        verdict = ACCEPTED
+        body = self._bodies.get(body_id)
+        if body is not None and body.count:
+            last = body.last_stamp_ns
+            if frame_id != body.frame_id:
+                verdict = 'reset_frame_id'
+            elif stamp_ns == last:
+                return self._drop('repeated_stamp')
+            elif stamp_ns < last:
+                verdict = 'reset_backwards'
+            elif stamp_ns - last > cfg.max_gap_s * NS_PER_S:
+                verdict = 'reset_gap'
+            elif stamp_ns - last < self._min_step_ns:
+                return self._drop('too_frequent')
+        if body is None:
+            if len(self._bodies) >= cfg.max_bodies:
+                evicted, _ = self._bodies.popitem(last=False)
+                self._forgotten.append(evicted)
+                self.counts['evicted'] += 1
+            body = self._bodies[body_id] = _Body(self._capacity, frame_id)
+        elif verdict != ACCEPTED:
+            body.reset(frame_id)
+            self.counts[verdict] += 1
+        self._bodies.move_to_end(body_id)
+        root = mapped[0].copy()
+        centred = np.where(mapped_valid[:, None], mapped - root, 0.0)  # (24, 3)
+        body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
+        body.last_seen_ns = now_ns
+        self.counts['accepted'] += 1
+        return verdict
+
+    def forget_stale(self, now_ns: int) -> List[str]:
+        """Forget bodies unseen for stale_timeout_s; return them and those evicted since."""
+        limit_ns = self.config.stale_timeout_s * NS_PER_S
+        stale = [b for b, body in self._bodies.items() if now_ns - body.last_seen_ns > limit_ns]
+        for body_id in stale:
+            del self._bodies[body_id]
+        self.counts['stale'] += len(stale)
+        forgotten = list(self._forgotten) + stale
+        self._forgotten.clear()
+        return forgotten
+
+    # ------------------------------------------------------------ inference
+
+    def body_ids(self) -> Tuple[str, ...]:
+        """Return the tracked body ids, least recently seen first."""
+        return tuple(self._bodies)
+
+    def _due(self, body: _Body) -> bool:
+        if not body.dirty or not body.count:
+            return False
+        if body.last_forecast_stamp_ns is not None:
+            # A quarter period of slack so input jitter does not skip a forecast.
+            interval_ns = 0.75 * self.config.forecast_interval_s * NS_PER_S
+            if body.last_stamp_ns - body.last_forecast_stamp_ns < interval_ns:
+                return False
+        span_s = (body.last_stamp_ns - body.first_stamp_ns) / NS_PER_S
+        if self.config.warmup == 'wait':
+            return span_s >= -self._query_s[0] - 1e-6
+        return span_s >= min(self.config.min_warmup_s, -self._query_s[0])
+
+    def _window(self, body: _Body) -> Tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Return the normalised window (T, 24, 3), mean pose (24, 3), roots (T, 3), padded."""
+        times_ns, rows = body.ordered(body.last_stamp_ns + self._window_ns)
+        times_s = (times_ns - times_ns[-1]) / NS_PER_S  # (n,) <= 0
+        padded = bool(times_s[0] > self._query_s[0] + 1e-9)
+        query_s = np.maximum(self._query_s, times_s[0])
+        window = interpolate_at(times_s, rows, query_s)  # (T, 99)
+        centred = window[:, :3 * _J].reshape(-1, _J, 3)
+        valid = window[:, _VALID] > 1.0 - 1e-6  # both neighbours valid
+        if self.config.mean_pose == 'running':
+            mean_m = body.mean_m.copy()
+        else:
+            counts = valid.sum(axis=0)  # (24,)
+            sums = np.where(valid[..., None], centred, 0.0).sum(axis=0)
+            mean_m = sums / np.maximum(counts, 1)[:, None]
+        x = np.where(valid[..., None], centred - mean_m, 0.0)  # missing joints: zero
+        return x, mean_m, window[:, _ROOT], padded
+
+    def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
+        """Forecast every due body (new data, window ready), or only those of `body_ids`."""
+        if body_ids is None:
+            candidates = list(self._bodies.items())
+        else:
+            candidates = [(b, self._bodies[b]) for b in dict.fromkeys(body_ids)
+                          if b in self._bodies]
+        due = [(b, body) for b, body in candidates if self._due(body)]
+        if not due:
+            return []
+        windows = [self._window(body) for _, body in due]
+        x = torch.from_numpy(np.stack([w[0] for w in windows]).astype(np.float32))
+        start = time.perf_counter()
+        forecast, feats, spread = self._infer(x)
+        self.last_inference_s = time.perf_counter() - start
+        self.counts['batches'] += 1
+        self.counts['forecasts'] += len(due)
+        probs = None
+        if self.config.classify:
+            clf = self.checkpoint.classifier
+            with torch.inference_mode():
+                probs = clf.probabilities(feats[self.checkpoint.classifier_feature]).numpy()
+        outputs = []
+        for i, ((body_id, body), (_, mean_m, roots_m, padded)) in enumerate(zip(due, windows)):
+            root = roots_m[-1]
+            if self.config.extrapolate_root:
+                velocity = (roots_m[-1] - roots_m[-1 - self._root_lag]) \
+                    / (self._root_lag * self._period_s)  # (3,) m/s
+                future_roots = root + self._future_k[:, None] * velocity  # (K, 3)
+            else:
+                future_roots = np.broadcast_to(root, (self.output_frames, 3))
+            positions = forecast[i] + mean_m + future_roots[:, None]  # (K, 24, 3)
+            outputs.append(BodyOutput(
+                body_id=body_id, stamp_ns=body.last_stamp_ns, frame_id=body.frame_id,
+                frame_period_ns=self.frame_period_ns, forecast_m=positions.astype(np.float32),
+                uncertainty_m=None if spread is None else spread[i],
+                features={name: feats[name][i].numpy().astype(np.float32)
+                          for name in self.config.feature_layers},
+                action_probabilities=None if probs is None else probs[i].astype(np.float32),
+                observed_m=body.observed_m.copy(), padded=padded))
+            body.dirty = False
+            body.last_forecast_stamp_ns = body.last_stamp_ns
+        return outputs
+
+    @torch.inference_mode()
+    def _infer(self, x: torch.Tensor):
+        """Run the model on (B, T, 24, 3): (forecast (B, K, 24, 3) float64, feats, spread)."""
+        feats = {}
+        if self.config.feature_layers or self.config.classify:
+            out, feats = self.model.forward_with_features(x, dropout=False)
+        else:
+            out = self.model(x)
+        spread = None
+        if self.config.uncertainty_samples:
+            _, spread_m = calibrated_mc_dropout_predict(
+                self.model, x, self.config.uncertainty_samples, self._spread_scale)
+            # Isotropic per-axis std whose summed variance is the spread's square.
+            per_axis = (spread_m / math.sqrt(3.0)).unsqueeze(-1).expand(*spread_m.shape, 3)
+            spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)
+        return out.double().numpy(), feats, spread
+
+    def counters(self) -> Dict[str, int]:
+        """Return a copy of the counters: accepted, drop/<reason>, reset_<reason>, forecasts."""
+        return dict(self.counts)

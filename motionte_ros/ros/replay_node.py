@@ -1,0 +1,215 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Replay node: plays motion files and Skeleton bags as Skeleton messages.
+
+Every file the data layer reads (CMU ASF/AMC, BVH, Human3.6M and CMU
+exp-map, DeepMimic) becomes one body; a rosbag2 folder (mcap or sqlite3)
+gives back the bodies it recorded.  The schedule (rate, loops, offsets,
+stamps) is motionte_ros.replay; this node only loads, times and publishes.
+"""
+
+from pathlib import Path
+import sys
+import time
+from typing import List
+
+from motionte_ros import bag, paths
+from motionte_ros.data.readers import read_recording
+from motionte_ros.msg import Skeleton
+from motionte_ros.replay import ReplaySchedule, ReplaySettings, ReplaySource
+from motionte_ros.replay import source_from_recording, sources_from_samples
+from motionte_ros.ros import conversions
+from rcl_interfaces.msg import ParameterDescriptor
+import rclpy
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+
+# Reliable so that every subscriber matches (a best-effort subscriber accepts
+# a reliable publisher, not the reverse) and a replay's frames arrive whole:
+# the evaluator scores against them.
+SKELETON_QOS = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE,
+                          durability=QoSDurabilityPolicy.VOLATILE)
+
+PARAMETERS = (
+    # name, default (or type when no default), description
+    ('files', Parameter.Type.STRING_ARRAY,
+     'motion files or rosbag2 folders to play; relative paths are tried against the '
+     'working directory, then the package share folder'),
+    ('body_ids', Parameter.Type.STRING_ARRAY,
+     'body_id of each motion file, in order (default "0", "1", ...); bags keep theirs'),
+    ('offsets_m', Parameter.Type.DOUBLE_ARRAY,
+     'placement offset x, y, z in metres of each file, flat (3 values per file)'),
+    ('topic', 'skeletons', 'Skeleton topic to publish'),
+    ('frame_id', 'world', 'frame_id of motion files (bags keep theirs)'),
+    ('rate_scale', 1.0, "playback speed; stamps still advance with the recording's times"),
+    ('loop', True, 'play each source again when it ends'),
+    ('loop_gap_s', 1.0, 'silence and stamp jump between two passes of a loop, seconds'),
+    ('start_offset_s', 0.0, 'recording time of the first frame played, seconds'),
+    ('publish_fps', 0.0, "resample motion files to this rate; 0 keeps the recording's own"),
+    ('keep_recorded_stamps', False,
+     'stamp with the recorded times (bags: their stamps; files: from 0) instead of from now'),
+    ('wait_for_subscribers', 0, 'start playing once this many subscribers have matched'),
+    ('bag_topic', '', 'topic to read from bags; empty reads every Skeleton topic'),
+    ('asf_path', '', 'ASF skeleton for .amc files without one beside them'),
+)
+
+
+class ReplayNode(Node):
+    """Publish the frames of motion files and bags on a Skeleton topic, on schedule."""
+
+    def __init__(self):
+        """Read the parameters, load every source and start the timer."""
+        super().__init__('motionte_replay')
+        for name, default, description in PARAMETERS:
+            self.declare_parameter(name, default, ParameterDescriptor(
+                description=description, read_only=True))
+        p = {name: self._value(name) for name, _, _ in PARAMETERS}
+        self.settings = ReplaySettings(
+            rate_scale=p['rate_scale'], loop=p['loop'], start_offset_s=p['start_offset_s'],
+            loop_gap_s=p['loop_gap_s'], keep_recorded_stamps=p['keep_recorded_stamps'])
+        if p['publish_fps'] < 0 or p['wait_for_subscribers'] < 0:
+            raise ValueError('publish_fps and wait_for_subscribers must be >= 0')
+        self.sources = _load_sources(p)
+        self.wait_for_subscribers = p['wait_for_subscribers']
+        self.frame_count = 0
+        self.schedule = None
+        self.start_ns = 0
+        self._loops = [0] * len(self.sources)
+        self.publisher = self.create_publisher(Skeleton, p['topic'], SKELETON_QOS)
+        fastest_ns = min(int(s.times_ns[1]) if len(s.times_ns) > 1 else s.period_ns
+                         for s in self.sources) / self.settings.rate_scale
+        # Half a frame: the schedule counts frames, so the rate is exact on
+        # average and a frame is at most half a period late.
+        period_s = min(max(fastest_ns / 2e9, 0.001), 0.02)
+        self.timer = self.create_timer(period_s, self.on_timer)
+        for s in self.sources:
+            self.get_logger().info(
+                f'body {s.body_id!r}: {len(s.times_ns)} frames, {s.period_ns / 1e9:.2f} s, '
+                f'{len(s.joint_names)} joints, frame {s.frame_id!r}')
+
+    def _value(self, name):
+        """Return a parameter's value; None for a list parameter left unset."""
+        try:
+            return self.get_parameter(name).value
+        except ParameterUninitializedException:
+            return None
+
+    def on_timer(self):
+        """Publish every frame that is due; start once enough subscribers are there."""
+        if self.schedule is None and not self._start():
+            return
+        if self.schedule.finished:
+            return
+        for sample in self.schedule.due(time.monotonic_ns() - self.start_ns):
+            self.publisher.publish(conversions.skeleton_to_msg(
+                sample.stamp_ns, sample.frame_id, sample.body_id, sample.joint_names,
+                sample.positions_m, sample.confidence))
+            self.frame_count += 1
+        self._log_progress()
+
+    def _start(self) -> bool:
+        """Start the schedule (stamps from now) once enough subscribers have matched."""
+        if self.publisher.get_subscription_count() < self.wait_for_subscribers:
+            return False
+        self.schedule = ReplaySchedule(self.sources, self.settings,
+                                       self.get_clock().now().nanoseconds)
+        self.start_ns = time.monotonic_ns()
+        self.get_logger().info(f'playing {len(self.sources)} bodies')
+        return True
+
+    def _log_progress(self):
+        """Log each loop wrap and the end of a one-pass replay."""
+        for index, source in enumerate(self.sources):
+            if self.schedule.loops(index) != self._loops[index]:
+                self._loops[index] = self.schedule.loops(index)
+                self.get_logger().info(f'body {source.body_id!r}: loop {self._loops[index]}')
+        if self.schedule.finished:
+            self.get_logger().info(f'finished: {self.frame_count} frames published')
+
+
+def _resolve(path: str) -> Path:
+    """Find a file as given, else inside the package's share folder."""
+    candidate = Path(path).expanduser()
+    if candidate.exists() or candidate.is_absolute():
+        return candidate
+    for folder in paths.share_dirs():
+        if (folder / candidate).exists():
+            return folder / candidate
+    return candidate
+
+
+def _load_sources(p) -> List[ReplaySource]:
+    """Load every file of the `files` parameter into sources."""
+    files = list(p['files'] or [])
+    if not files:
+        raise ValueError('parameter files is empty: nothing to replay')
+    body_ids = list(p['body_ids'] or [])
+    offsets = list(p['offsets_m'] or [])
+    if body_ids and len(body_ids) != len(files):
+        raise ValueError(f'body_ids has {len(body_ids)} entries for {len(files)} files')
+    if offsets and len(offsets) != 3 * len(files):
+        raise ValueError(f'offsets_m has {len(offsets)} values; expected 3 per file '
+                         f'({3 * len(files)})')
+    sources = []
+    for index, name in enumerate(files):
+        path = _resolve(name)
+        offset = offsets[3 * index:3 * index + 3] if offsets else (0.0, 0.0, 0.0)
+        if not path.exists():
+            raise FileNotFoundError(f'replay file not found: {name}')
+        if bag.is_bag(path):
+            samples = bag.read_skeleton_bag(path, p['bag_topic'] or None)
+            sources.extend(sources_from_samples(samples, offset))
+        else:
+            options = {'asf_path': p['asf_path']} if p['asf_path'] and \
+                path.suffix.lower() == '.amc' else {}
+            recording = read_recording(path, **options)
+            body_id = body_ids[index] if body_ids else str(index)
+            sources.append(source_from_recording(recording, body_id, p['frame_id'], offset,
+                                                 p['publish_fps']))
+    if len({s.body_id for s in sources}) != len(sources):
+        raise ValueError(f'body ids repeat: {[s.body_id for s in sources]}; set body_ids')
+    return sources
+
+
+def main(args=None):
+    """Run the replay node until shut down (SIGINT or SIGTERM)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ReplayNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:
+        # SIGTERM can shut the context down inside a callback that is
+        # publishing; that is a clean stop, anything else is a bug.
+        if rclpy.ok():
+            raise
+    except (OSError, ValueError) as e:
+        print(f'replay_node: {e}', file=sys.stderr)
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

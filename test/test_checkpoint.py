@@ -1,0 +1,169 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The self-describing checkpoint: round trip, metadata and clear errors on bad files."""
+
+import os
+from pathlib import Path
+import pickle
+
+from motionte_ros import checkpoint, skeleton
+from motionte_ros.data.labels import CLASS_NAMES
+from motionte_ros.models import registry
+from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+CONFIG = {'input_frames': 10, 'output_frames': 6, 'joint_units': 3, 'limb_units': 4,
+          'node_units': 5, 'body_units': 8, 'bottleneck_units': 5, 'upper_units': 12,
+          'init': 'xavier'}
+
+
+def _save(path, **kw):
+    torch.manual_seed(0)
+    model = registry.build('h_te', CONFIG)
+    clf = ActionClassifier(ClassifierConfig(input_units=5, num_classes=len(CLASS_NAMES)))
+    checkpoint.save(path, model, fps=60.0, classifier=clf, train_config={'seed': 0},
+                    metrics={'best_val_mpjpe_mm': 12.5}, data_fingerprint='abc',
+                    data_summary={'splits': {'train': {'windows': 3}}}, **kw)
+    return model.eval(), clf.eval()
+
+
+def test_round_trip_gives_identical_outputs(tmp_path):
+    path = tmp_path / 'm.pt'
+    model, clf = _save(path)
+    loaded = checkpoint.load(path)
+    x = 0.1 * torch.randn(4, 10, skeleton.NUM_JOINTS, 3)
+    assert not loaded.model.training
+    assert torch.equal(loaded.model(x), model(x))
+    feats = loaded.model.features(x)[loaded.classifier_feature]
+    assert torch.equal(loaded.classifier(feats), clf(feats))
+    assert loaded.model_name == 'h_te' and loaded.fps == 60.0
+    assert (loaded.input_frames, loaded.output_frames) == (10, 6)
+    assert loaded.joint_names == skeleton.JOINT_NAMES
+    assert loaded.class_names == CLASS_NAMES
+    assert loaded.metrics['best_val_mpjpe_mm'] == 12.5
+    assert loaded.data_fingerprint == 'abc'
+    assert loaded.normalisation['units'] == 'metres'
+    assert loaded.model_config['joint_units'] == 3
+    assert loaded.package_version
+
+
+def test_file_is_plain_data(tmp_path):
+    path = tmp_path / 'm.pt'
+    _save(path)
+    blob = torch.load(path, map_location='cpu', weights_only=True)
+    assert blob['format'] == checkpoint.FORMAT and blob['format_version'] == 1
+    assert blob['joint_names'] == list(skeleton.JOINT_NAMES)
+    assert all(isinstance(v, torch.Tensor) for v in blob['state_dict'].values())
+
+
+def test_missing_file_names_the_file(tmp_path):
+    with pytest.raises(checkpoint.CheckpointError, match='missing.pt: no such checkpoint'):
+        checkpoint.load(tmp_path / 'missing.pt')
+
+
+def test_not_a_checkpoint(tmp_path):
+    path = tmp_path / 'weights.pt'
+    torch.save(registry.build('h_te', CONFIG).state_dict(), path)  # a bare state_dict
+    with pytest.raises(checkpoint.CheckpointError, match='weights.pt: not a motionte'):
+        checkpoint.load(path)
+    text = tmp_path / 'notes.pt'
+    text.write_text('hello')
+    with pytest.raises(checkpoint.CheckpointError, match='notes.pt: not a loadable'):
+        checkpoint.load(text)
+
+
+def _edit(tmp_path, change):
+    path = tmp_path / 'm.pt'
+    _save(path)
+    blob = torch.load(path, weights_only=True)
+    change(blob)
+    torch.save(blob, path)
+    return path
+
+
+def test_mismatched_joint_names(tmp_path):
+    path = _edit(tmp_path, lambda b: b['joint_names'].reverse())
+    with pytest.raises(checkpoint.CheckpointError, match='joint names differ'):
+        checkpoint.load(path)
+
+
+def test_unknown_model_name(tmp_path):
+    path = _edit(tmp_path, lambda b: b.update(model_name='q_te'))
+    with pytest.raises(checkpoint.CheckpointError, match="unknown model name 'q_te'"):
+        checkpoint.load(path)
+
+
+def test_shape_mismatch(tmp_path):
+    path = _edit(tmp_path, lambda b: b['model_config'].update(joint_units=4))
+    with pytest.raises(checkpoint.CheckpointError, match='shape or key mismatch'):
+        checkpoint.load(path)
+
+
+def test_newer_format_version(tmp_path):
+    path = _edit(tmp_path, lambda b: b.update(format_version=99))
+    with pytest.raises(checkpoint.CheckpointError, match='format version 99'):
+        checkpoint.load(path)
+
+
+class _Exploit:
+    def __reduce__(self):
+        return (os.system, ('touch pwned',))
+
+
+def test_malicious_pickle_is_refused(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / 'evil.pt'
+    with path.open('wb') as f:
+        pickle.dump({'format': checkpoint.FORMAT, 'payload': _Exploit()}, f)
+    with pytest.raises(checkpoint.CheckpointError, match='evil.pt: not a loadable'):
+        checkpoint.load(path)
+    assert not (tmp_path / 'pwned').exists()
+    torch.save({'format': checkpoint.FORMAT, 'payload': _Exploit()}, tmp_path / 'evil2.pt')
+    assert not (tmp_path / 'pwned').exists()  # torch.save itself ran nothing
+    with pytest.raises(checkpoint.CheckpointError, match='evil2.pt: not a loadable'):
+        checkpoint.load(tmp_path / 'evil2.pt')
+    assert not (tmp_path / 'pwned').exists()
+
+
+def test_checkpoint_without_classifier(tmp_path):
+    path = tmp_path / 'm.pt'
+    checkpoint.save(path, registry.build('s_te', {'input_frames': 10, 'output_frames': 6,
+                                                  'hidden_units': (8,),
+                                                  'bottleneck_units': 4, 'upper_units': 8}),
+                    fps=50.0)
+    loaded = checkpoint.load(path)
+    assert loaded.classifier is None and loaded.model_name == 's_te' and loaded.fps == 50.0
+
+
+def test_shipped_model_describes_itself():
+    path = Path(__file__).resolve().parents[1] / 'models' / 'h_te_cmu.pt'
+    if not path.is_file():
+        pytest.skip(f'{path} is not there')
+    loaded = checkpoint.load(path)
+    assert loaded.model_name == 'h_te' and loaded.fps == 60.0
+    assert (loaded.input_frames, loaded.output_frames) == (100, 100)
+    assert loaded.classifier is not None and loaded.class_names == CLASS_NAMES
+    assert path.stat().st_size < 20 * 1024 * 1024
+    x = torch.zeros(1, 100, skeleton.NUM_JOINTS, 3)
+    assert loaded.model(x).shape == (1, 100, skeleton.NUM_JOINTS, 3)
+
+
+def test_tiny_checkpoint_fixture_is_a_trained_h_te(tiny_checkpoint):
+    loaded = checkpoint.load(tiny_checkpoint)
+    assert loaded.model_name == 'h_te' and loaded.classifier is not None
+    assert loaded.metrics['epochs_run'] == 3 and loaded.data_fingerprint.startswith('synthetic')

@@ -1,0 +1,355 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The representation experiments on a tiny checkpoint, synthetic motion and small fixtures."""
+
+import math
+import os
+from pathlib import Path
+
+from motionte_ros import checkpoint, evaluate, skeleton
+from motionte_ros.data import labels, preprocess
+from motionte_ros.data.readers import read_recording
+from motionte_ros.models import uncertainty
+from motionte_ros.models.testing import make_tiny_checkpoint, synthetic_windows
+from motionte_ros.representation import calibration, classification, corpus, dsae
+from motionte_ros.representation import cli as represent_cli
+from motionte_ros.representation import finetune, missing_limbs, pictures
+import numpy as np
+import pytest
+import torch
+
+torch.set_num_threads(1)
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+FPS = 60.0
+
+
+def shared_data() -> Path:
+    """Return ../shared/data (or $MOTIONTE_DATA), skipping the test when it is absent."""
+    root = Path(os.environ.get('MOTIONTE_DATA')
+                or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
+    if not (root / 'cmu' / 'INDEX.tsv').is_file():
+        pytest.skip(f'no shared data at {root}')
+    return root
+
+
+@pytest.fixture(scope='module')
+def tiny(tmp_path_factory) -> Path:
+    return make_tiny_checkpoint(tmp_path_factory.mktemp('tiny') / 'tiny.pt')
+
+
+@pytest.fixture(scope='module')
+def windows():
+    return synthetic_windows(96, seed=3)
+
+
+def _recording(name, label, frames, freq_hz, seed, split='train'):
+    """Return a synthetic normalised recording: joints swing at `freq_hz` as its class says."""
+    style = np.random.default_rng(label)  # the class's motion; the recording adds noise
+    t_s = np.arange(frames)[:, None, None] / FPS
+    amp = style.uniform(0.05, 0.15, size=(1, skeleton.NUM_JOINTS, 3))
+    phase = style.uniform(0, 2 * np.pi, size=(1, skeleton.NUM_JOINTS, 3))
+    start = np.random.default_rng(seed).uniform(0, 2 * np.pi)
+    motion = (amp * np.sin(2 * np.pi * freq_hz * t_s + phase + start)).astype(np.float32)
+    motion += 0.01 * np.random.default_rng(seed).normal(size=motion.shape).astype(np.float32)
+    motion[:, 0] = 0.0
+    return corpus.LabelledRecording(name, label, split, motion - motion.mean(axis=0),
+                                    skeleton.rest_pose_m().astype(np.float32))
+
+
+# ------------------------------------------------------------------ corpus
+
+
+def test_windows_ending_at_repeats_the_first_frame():
+    positions = np.arange(5, dtype=np.float32)[:, None, None] * np.ones((1, 24, 3), np.float32)
+    ends = corpus.window_ends(5, 1, 10, 2)
+    assert ends.tolist() == [1, 3]
+    w = corpus.windows_ending_at(positions, ends, 3)  # (2, 3, 24, 3)
+    assert w[:, :, 0, 0].tolist() == [[0, 0, 1], [1, 2, 3]]
+
+
+def test_split_holds_out_unseen_recordings_first_and_never_a_lone_one():
+    recs = [_recording(f'w{i}', 0, 50, 1.0, i, 'val' if i == 3 else 'train')
+            for i in range(4)] + [_recording('c0', 4, 50, 1.0, 9)]
+    train, heldout = corpus.split_recordings(recs, 0.25, seed=0)
+    assert heldout == [3]                       # the only walk the encoders did not see
+    assert train == [0, 1, 2, 4]                # the single cartwheel trains only
+    with pytest.raises(AssertionError, match='heldout_fraction'):
+        corpus.split_recordings(recs, 1.0, seed=0)
+
+
+def test_amc_and_bvh_of_one_trial_are_copies_and_another_trial_is_not():
+    def labelled(path, **options):
+        rec = read_recording(path, **options)
+        norm, _, mean = preprocess.normalize(preprocess.resample(rec.positions_m, rec.fps, FPS))
+        return corpus.LabelledRecording(rec.name, 0, 'train', norm.astype(np.float32),
+                                        mean.astype(np.float32))
+    amc = labelled(FIXTURES / 'cmu/asfamc/07/07_03.amc', fps=120.0)
+    bvh = labelled(FIXTURES / 'cmu/bvh/07/07_03.bvh', fps=120.0)
+    other = labelled(FIXTURES / 'cmu/bvh/35/35_17.bvh', fps=120.0)
+    assert corpus.is_copy(amc, bvh)
+    assert not corpus.is_copy(amc, other)
+    shifted = corpus.LabelledRecording('s', 0, 'train', np.roll(amc.positions_m, 15, axis=0),
+                                       amc.mean_pose_m)
+    assert not corpus.is_copy(amc, shifted)
+
+
+def test_expmap_fixture_is_read_labelled_and_normalised():
+    recs = corpus.read_expmap_recordings(FIXTURES / 'expmap', FPS)
+    assert [r.name for r in recs] == ['cmu_expmap/test/walking_1']
+    rec = recs[0]
+    assert rec.action == 'walking' and rec.encoder_split == 'test'
+    assert rec.num_frames == 30  # 60 frames at 120 Hz less the T-pose, at 60 Hz
+    np.testing.assert_allclose(rec.positions_m.mean(axis=0), 0.0, atol=1e-5)
+
+
+# ----------------------------------------------------------- classification
+
+
+def test_confusion_matrix_and_scores_by_hand():
+    m = classification.confusion_matrix(np.array([0, 0, 1, 1, 1]), np.array([0, 1, 1, 1, 0]),
+                                        3)
+    assert m.tolist() == [[1, 1, 0], [1, 2, 0], [0, 0, 0]]
+    s = classification.scores_of(m)
+    assert s['accuracy'] == pytest.approx(3 / 5)
+    assert s['balanced_accuracy'] == pytest.approx((1 / 2 + 2 / 3) / 2)  # class 2 untested
+    assert set(s['recall']) == {labels.CLASS_NAMES[0], labels.CLASS_NAMES[1]}
+
+
+def test_classifier_separates_separable_features():
+    rng = np.random.default_rng(0)
+    y = rng.integers(0, 3, size=300)
+    x = rng.normal(size=(300, 5)).astype(np.float32) + 5.0 * np.eye(5)[y]
+    clf = classification.fit_classifier(x, y, 10, epochs=150, batch_size=64, seed=0)
+    assert clf.config.num_classes == 10 and clf.config.hidden_units == (50, 20)
+    assert (classification.predict_classes(clf, x) == y).mean() > 0.95
+
+
+def test_classify_runs_every_row_on_synthetic_recordings(tiny, tmp_path):
+    freqs = {0: 0.6, 1: 1.8, 2: 3.0}
+    recs = [_recording(f'{label}_{i}', label, 220, f, 10 * label + i)
+            for label, f in freqs.items() for i in range(4)]
+    config = classification.ClassifyConfig(
+        include_expmap=False, epochs=40, batch_size=64, max_train_steps_per_class=200,
+        test_seconds=3.0,
+        dsae_config={'hidden_units': [32, 16], 'code_units': 8, 'epochs': 1},
+        dsae_max_clips=500, num_threads=1)
+    result = classification.run([tiny], config, out_dir=tmp_path, recordings=recs, fps=FPS)
+    rows = {(r['model'], r['layer']): r for r in result['rows']}
+    assert set(rows) == {('raw', 'window'), ('tiny', 'lower'), ('tiny', 'bottleneck'),
+                         ('tiny', 'upper'), ('dsae', 'code')}
+    assert rows[('raw', 'window')]['units'] == 100 * 72
+    assert rows[('tiny', 'bottleneck')]['units'] == 8
+    # Three clearly different frequencies: the raw window must tell them apart.
+    assert rows[('raw', 'window')]['accuracy'] > 0.8
+    # One held-out recording per action, tested on its first 3 s (frames 29..179, stride 2).
+    assert result['test_steps'] == 3 * len(range(29, 180, 2))
+    for r in result['rows']:
+        assert np.array(r['confusion']).sum() == result['test_steps']
+        assert (tmp_path / f"confusion_{r['model']}_{r['layer']}.png").is_file()
+    assert 'accuracy' in classification.format_table(result)
+
+
+def test_dsae_is_sized_to_a_parameter_budget_and_learns():
+    # 864 -> 10 -> 5 -> 3 and back: (864*10+10) + (10*5+5) + (5*3+3) + mirror.
+    encoder = (864 * 10 + 10) + (10 * 5 + 5) + (5 * 3 + 3)
+    decoder = (3 * 5 + 5) + (5 * 10 + 10) + (10 * 864 + 864)
+    assert dsae.parameter_count(864, (10, 5), 3) == encoder + decoder
+    w, half = dsae.hidden_units_for_parameters(2_500_000, 864, 100)
+    assert half == w // 2
+    assert abs(dsae.parameter_count(864, (w, half), 100) - 2_500_000) < 0.01 * 2_500_000
+    clips = synthetic_windows(64, seed=1).inputs[:, :12]
+    config = dsae.DSAEConfig(hidden_units=(32, 16), code_units=8, epochs=1)
+    untrained = dsae.DeepSparseAutoencoder(config)
+    model, _ = dsae.train_dsae(clips, dsae.DSAEConfig(hidden_units=(32, 16), code_units=8,
+                                                      epochs=30, lr=3e-3))
+    x = torch.from_numpy(clips)
+    with torch.no_grad():
+        before = float(((untrained(x)[0] - x) ** 2).mean())
+        after = float(((model(x)[0] - x) ** 2).mean())
+        assert model.encode(x).shape == (64, 8)
+    assert after < 0.5 * before
+    with pytest.raises(AssertionError, match='expected clips'):
+        model.encode(x[:, :5])
+
+
+# ------------------------------------------------------------ missing limbs
+
+
+def test_zero_limb_zeroes_exactly_that_limb():
+    x = torch.ones(2, 4, 24, 3)
+    out = missing_limbs.zero_limb(x, 'right_arm')
+    joints = list(skeleton.LIMB_JOINT_INDICES['right_arm'])
+    assert float(out[:, :, joints].abs().sum()) == 0.0
+    others = [j for j in range(24) if j not in joints]
+    assert torch.equal(out[:, :, others], x[:, :, others])
+    assert float(x.sum()) == 2 * 4 * 24 * 3  # the input is untouched
+    with pytest.raises(ValueError, match='unknown limb'):
+        missing_limbs.zero_limb(x, 'tail')
+
+
+def test_missing_limb_prediction_ignores_that_limb_and_is_scored(tiny, windows):
+    model = checkpoint.load(tiny).model
+    masked = missing_limbs.WithoutLimb(model, 'left_leg')
+    x = torch.from_numpy(windows.inputs[:4])
+    noisy = x.clone()
+    noisy[:, :, list(skeleton.LIMB_JOINT_INDICES['left_leg'])] += 1.0
+    with torch.no_grad():
+        assert torch.equal(masked(x), masked(noisy))
+        assert not torch.equal(model(x), model(noisy))
+    config = missing_limbs.LimbsConfig(limbs=('left_leg', 'trunk'), windows_per_action=0,
+                                       num_threads=1)
+    result = missing_limbs.run([tiny], config, windows=windows, fps=FPS)
+    table = result['models']['tiny']
+    assert set(table) == {'intact', 'left_leg', 'trunk', 'path'}
+    assert set(result['models']) == {'tiny', 'zero_velocity'}
+    reference = evaluate.score({'m': model}, windows, np.arange(len(windows)), FPS)
+    assert table['intact']['average'] == pytest.approx(reference['m']['average'])
+    assert table['left_leg']['average'] != table['intact']['average']
+    assert 'left_leg' in missing_limbs.format_table(result)
+
+
+# ------------------------------------------------------------- fine-tuning
+
+
+def test_drop_limbs_removes_one_whole_limb_per_window():
+    x = torch.ones(6, 3, 24, 3)
+    out = finetune.drop_limbs(x, 1.0, torch.Generator().manual_seed(0))
+    for b in range(6):
+        zero = torch.nonzero(out[b, 0, :, 0] == 0).flatten().tolist()
+        assert tuple(zero) in {tuple(sorted(j)) for j in skeleton.LIMB_JOINT_INDICES.values()}
+        assert torch.equal(out[b, 1:, zero], torch.zeros_like(out[b, 1:, zero]))
+    assert torch.equal(finetune.drop_limbs(x, 0.0, torch.Generator()), x)
+
+
+def test_finetune_reports_before_after_and_writes_a_checkpoint(tiny, windows, tmp_path):
+    config = finetune.FinetuneConfig(action='walking', epochs=2, batch_size=16, lr=3e-3,
+                                     windows_per_action=0, limb_dropout=0.5, num_threads=1)
+    out = tmp_path / 'tuned.pt'
+    result = finetune.run(tiny, config, output=out, train_windows=windows,
+                          test_windows=windows, fps=FPS)
+    reference = evaluate.score({'m': checkpoint.load(tiny).model}, windows,
+                               np.arange(len(windows)), FPS)
+    assert result['action']['before'] == pytest.approx(reference['m']['per_action']['walking'])
+    assert result['action']['after'] != result['action']['before']
+    assert result['train_windows'] == int((windows.labels == 0).sum())
+    assert set(result['average']) == {'before', 'after', 'zero_velocity'}
+    tuned = checkpoint.load(out)
+    assert tuned.model_name == 'h_te' and tuned.classifier is None
+    assert tuned.train_config['finetune']['action'] == 'walking'
+    with pytest.raises(ValueError, match='unknown action'):
+        finetune.run(tiny, finetune.FinetuneConfig(action='boxing'), train_windows=windows,
+                     test_windows=windows, fps=FPS)
+
+
+# ------------------------------------------------------------- calibration
+
+
+def test_coverage_and_fitted_scale_by_hand():
+    z = np.array([[[0.5], [3.0]], [[1.5], [1.0]]])  # (N=2, T=2, 1)
+    assert calibration.coverage_per_frame(z, 1).tolist() == [0.5, 0.5]
+    assert calibration.coverage_per_frame(z, 2).tolist() == [1.0, 0.5]
+    assert calibration.coverage_per_frame(z, 1, [2.0, 1.0]).tolist() == [1.0, 0.5]
+    rng = np.random.default_rng(0)
+    wide = np.abs(rng.normal(scale=2.0, size=(20000, 2, 3)))
+    assert calibration.coverage_per_frame(wide, 1).mean() == pytest.approx(0.383, abs=0.01)
+    scale = calibration.fit_scale(wide)
+    np.testing.assert_allclose(scale, 2.0, rtol=0.03)
+    np.testing.assert_allclose(calibration.coverage_per_frame(wide, 2, scale),
+                               calibration.GAUSSIAN_2SD, atol=0.01)
+    assert calibration.GAUSSIAN_1SD == pytest.approx(0.6827, abs=1e-4)
+
+
+def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_path):
+    config = calibration.CalibrateConfig(num_samples=(4, 16), windows_per_action=0,
+                                         batch_size=32, num_threads=1)
+    out = tmp_path / 'calibrated.pt'
+    result = calibration.run(tiny, config, fit_windows=windows, test_windows=windows, fps=FPS,
+                             output=out)
+    for n in ('4', '16'):
+        entry = result['by_samples'][n]
+        # Fitted on the windows it is scored on (other dropout masks): 1-sigma is the target.
+        assert entry['calibrated']['mean_1sd'] == pytest.approx(calibration.GAUSSIAN_1SD,
+                                                                abs=0.03)
+        assert 0.0 <= entry['raw']['1sd'][80] <= entry['raw']['2sd'][80] <= 1.0
+    loaded = checkpoint.load(out)
+    scale = uncertainty.calibration_scale(loaded.extra, 12)  # the closest fitted N is 16
+    assert scale.tolist() == pytest.approx(result['calibration']['scale_per_frame']['16'])
+    assert uncertainty.calibration_scale(checkpoint.load(tiny).extra, 8) is None
+    x = torch.from_numpy(windows.inputs[:3])
+    torch.manual_seed(5)
+    _, raw = uncertainty.mc_dropout_predict(loaded.model, x, 8)
+    torch.manual_seed(5)
+    _, scaled = uncertainty.calibrated_mc_dropout_predict(loaded.model, x, 8, scale)
+    torch.testing.assert_close(scaled, raw * scale[None, :, None])
+    assert 'calibrated' in calibration.format_table(result)
+
+
+# ---------------------------------------------------------------- pictures
+
+
+def test_spike_triggered_average_by_hand():
+    activity = np.array([[0.0], [1.0], [0.9], [0.5]])
+    windows = np.arange(4, dtype=np.float64)[:, None, None, None] * np.ones((1, 2, 24, 3))
+    sta, counts = pictures.spike_triggered_averages(activity, windows, 0.8, percentile=0.0)
+    assert counts.tolist() == [2]
+    np.testing.assert_allclose(sta[0], (1.0 * 1 + 0.9 * 2) / 1.9)
+
+
+def test_pca_and_gpfa_reduce_to_three_dimensions():
+    rng = np.random.default_rng(0)
+    latent = rng.normal(size=(60, 3))
+    features = latent @ rng.normal(size=(3, 8)) + 0.5
+    projected, share = pictures.pca_3d(features)
+    assert projected.shape == (60, 3) and share.sum() == pytest.approx(1.0)
+    t = np.linspace(0, 4 * np.pi, 30)
+    smooth = np.stack([np.sin(t), np.cos(t), np.sin(2 * t)], axis=1) @ rng.normal(size=(3, 6))
+    seqs = [smooth + 0.05 * rng.normal(size=smooth.shape) for _ in range(2)]
+    out = pictures.gpfa_3d(seqs, bin_width_ms=100.0, iterations=5)
+    assert [o.shape for o in out] == [(30, 3), (30, 3)]
+    assert np.all(np.isfinite(np.concatenate(out)))
+
+
+def test_forecast_filmstrip_is_written(tmp_path):
+    pose = skeleton.rest_pose_m()
+    row = {'title': 'walking', 'past_m': np.repeat(pose[None], 10, 0),
+           'truth_m': np.repeat(pose[None], 10, 0), 'prediction_m': np.repeat(pose[None], 10, 0)}
+    path = pictures.plot_forecasts([row, row], FPS, 2, 3, tmp_path / 'f.png')
+    assert path.is_file() and path.stat().st_size > 1000
+    with pytest.raises(AssertionError, match='no forecasts'):
+        pictures.plot_forecasts([], FPS, 2, 3, tmp_path / 'g.png')
+
+
+def test_represent_command_lists_its_experiments(capsys):
+    assert represent_cli.main([]) == 2
+    assert represent_cli.main(['--help']) == 0
+    text = capsys.readouterr().out
+    for name in ('classify', 'limbs', 'pictures', 'finetune', 'calibrate'):
+        assert name in text
+
+
+# ---------------------------------------------------------------- real data
+
+
+def test_corpus_on_the_shared_data_has_every_action_and_no_copies():
+    shared_data()
+    recs, copies, fps = corpus.load_corpus()
+    assert fps == FPS
+    assert {r.action for r in recs} == set(labels.CLASS_NAMES)
+    assert copies, 'the exp-map walks are copies of CMU trials'
+    names = [r.name for r in recs]
+    assert not set(copies) & set(names) and len(set(names)) == len(names)
+    train, heldout = corpus.split_recordings(recs, 0.25, seed=0)
+    assert not set(train) & set(heldout) and len(train) + len(heldout) == len(recs)
+    assert math.isclose(len(heldout) / len(recs), 0.25, abs_tol=0.1)

@@ -1,0 +1,101 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Training: seeded, schedules, best checkpoint, classifier, and resuming."""
+
+from motionte_ros import checkpoint, train
+from motionte_ros.config import from_dict
+from motionte_ros.models.testing import tiny_train_config
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+
+def _config(tmp_path, **overrides):
+    values = tiny_train_config(tmp_path / 'm.pt', **overrides)
+    return from_dict(train.TrainConfig, values)
+
+
+def test_training_lowers_the_loss_and_keeps_the_best(tmp_path):
+    result = train.run(_config(tmp_path, epochs=4), progress=False)
+    losses = [e['loss'] for e in result.history]
+    assert len(losses) == 4 and losses[-1] < losses[0]
+    loaded = checkpoint.load(tmp_path / 'm.pt')
+    best = min(e['val_mpjpe_mm'] for e in result.history)
+    assert loaded.metrics['best_val_mpjpe_mm'] == pytest.approx(best)
+    assert loaded.classifier is not None
+    assert 0.0 <= loaded.metrics['classifier_val_accuracy'] <= 1.0
+    assert loaded.train_config['epochs'] == 4
+    assert train.state_path_of(tmp_path / 'm.pt').is_file()
+
+
+def test_resume_continues_where_it_stopped(tmp_path):
+    straight = train.run(_config(tmp_path / 'a', epochs=4), progress=False)
+    train.run(_config(tmp_path / 'b', epochs=2), progress=False)
+    resumed = train.run(_config(tmp_path / 'b', epochs=4), resume=True, progress=False)
+    assert [e['epoch'] for e in resumed.history] == [1, 2, 3, 4]
+    # The same seeds, optimizer state and schedules: the loss continues exactly.
+    assert [e['loss'] for e in resumed.history] == pytest.approx(
+        [e['loss'] for e in straight.history], rel=1e-5)
+    assert resumed.history[2]['loss'] < resumed.history[0]['loss']
+
+
+def test_resume_without_state_raises(tmp_path):
+    with pytest.raises(FileNotFoundError, match='no training state'):
+        train.run(_config(tmp_path), resume=True, progress=False)
+
+
+def test_input_dropout_rises_linearly():
+    config = train.TrainConfig(epochs=5, input_dropout_start=0.1, input_dropout_end=0.3)
+    assert [round(train.dropout_at(config, e), 6) for e in range(5)] == \
+        [0.1, 0.15, 0.2, 0.25, 0.3]
+
+
+def test_learning_rate_decays_by_cosine():
+    config = train.TrainConfig(epochs=3, lr=1.0, lr_final_fraction=0.1)
+    assert [train.lr_at(config, e) for e in range(3)] == pytest.approx([1.0, 0.55, 0.1])
+    assert train.lr_at(train.TrainConfig(epochs=3, lr=0.01), 2) == pytest.approx(0.01)
+
+
+def test_loss_reductions():
+    pred = torch.zeros(2, 3, 24, 3)
+    target = torch.ones(2, 3, 24, 3)
+    last = torch.zeros(2, 1, 24, 3)
+    # 'sum': half the squared norm of each window's error, averaged over windows.
+    assert float(train.prediction_loss(pred, target, last, 0.0, 'sum')) == pytest.approx(108)
+    assert float(train.prediction_loss(pred, target, last, 0.0, 'mean')) == pytest.approx(1)
+    # The velocity term: only the first frame moves (by 1) in the target.
+    assert float(train.prediction_loss(pred, target, last, 2.0, 'mean')) == \
+        pytest.approx(1 + 2 * (1 / 3))
+
+
+def test_unknown_optimizer_or_key_raises(tmp_path):
+    with pytest.raises(ValueError, match='unknown optimizer'):
+        train.run(_config(tmp_path, optimizer='lbfgs'), progress=False)
+    with pytest.raises(ValueError, match='unknown keys'):
+        _config(tmp_path, epoch=3)
+
+
+def test_main_writes_json_and_table(tmp_path, capsys):
+    import json
+    import yaml
+    cfg = tmp_path / 'c.yaml'
+    cfg.write_text(yaml.safe_dump(tiny_train_config(tmp_path / 'm.pt', epochs=2)))
+    assert train.main(['--config', str(cfg), '--json', str(tmp_path / 'r.json'),
+                       '--quiet']) == 0
+    out = capsys.readouterr().out
+    assert 'best validation MPJPE' in out
+    data = json.loads((tmp_path / 'r.json').read_text())
+    assert len(data['history']) == 2 and data['checkpoint'].endswith('m.pt')
