@@ -35,10 +35,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from motionte_ros.live_eval import LiveEvalConfig, LiveEvaluator
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionForecast, Skeleton
 from motionte_ros.ros import conversions
+from motionte_ros.ros.spin import run_node
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -197,29 +196,10 @@ def _horizons(horizons_ms) -> str:
     return '/'.join(f'{h:.0f}' for h in horizons_ms)
 
 
-def main(args=None):
-    """Run the evaluator node until shut down (SIGINT or SIGTERM); write the final report."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = EvaluatorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # SIGTERM can shut the context down inside a callback that is
-        # publishing; that is a clean stop, anything else is a bug.
-        if rclpy.ok():
-            raise
-    except ValueError as e:
-        print(f'evaluator_node: {e}', file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.write_report()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main(args=None) -> int:
+    """Run the evaluator node until SIGINT or SIGTERM; write the final report."""
+    return run_node(EvaluatorNode, 'motionte_evaluator', (ValueError,), args,
+                    on_exit=lambda node: node.write_report())
 
 
 if __name__ == '__main__':

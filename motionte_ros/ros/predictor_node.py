@@ -26,10 +26,9 @@ config/predict.yaml; see docs/predictor.md.
 from collections import deque
 from pathlib import Path
 import resource
-import signal
 import sys
 import time
-from typing import Dict, Optional, Tuple
+from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
@@ -38,14 +37,12 @@ from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig, RESET_REASONS
 from motionte_ros.ros import conversions as conv
+from motionte_ros.ros.spin import run_node
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 import torch
 from visualization_msgs.msg import MarkerArray
 
@@ -369,34 +366,9 @@ class PredictorNode(Node):
 
 
 def main(args=None) -> int:
-    """
-    Run the predictor node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start.
-
-    rclpy handles SIGINT.  SIGTERM gets a Python handler that shuts the context
-    down, which ends spin(): with torch imported, rclpy's own SIGTERM handler
-    let the process die of the signal (status 143) in our tests.
-    """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
-    node: Optional[PredictorNode] = None
-    try:
-        node = PredictorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception as e:  # noqa: B902 (start-up problems are reported, not raised)
-        if not rclpy.ok():
-            return 0  # terminated while starting
-        if node is not None or not isinstance(
-                e, (checkpoint.CheckpointError, ValueError, ParameterException)):
-            raise  # a bug, not a start-up problem
-        print(f'[motion_predictor] cannot start: {e}', file=sys.stderr, flush=True)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Run the predictor node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start."""
+    return run_node(PredictorNode, 'motion_predictor',
+                    (checkpoint.CheckpointError, ValueError, ParameterException), args)
 
 
 if __name__ == '__main__':

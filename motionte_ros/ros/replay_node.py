@@ -32,10 +32,9 @@ from motionte_ros.msg import Skeleton
 from motionte_ros.replay import ReplaySchedule, ReplaySettings, ReplaySource
 from motionte_ros.replay import source_from_recording, sources_from_samples
 from motionte_ros.ros import conversions
+from motionte_ros.ros.spin import run_node
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
 from rclpy.exceptions import ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
@@ -187,28 +186,9 @@ def _load_sources(p) -> List[ReplaySource]:
     return sources
 
 
-def main(args=None):
-    """Run the replay node until shut down (SIGINT or SIGTERM)."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ReplayNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # SIGTERM can shut the context down inside a callback that is
-        # publishing; that is a clean stop, anything else is a bug.
-        if rclpy.ok():
-            raise
-    except (OSError, ValueError) as e:
-        print(f'replay_node: {e}', file=sys.stderr)
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+def main(args=None) -> int:
+    """Run the replay node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start."""
+    return run_node(ReplayNode, 'motionte_replay', (OSError, ValueError), args)
 
 
 if __name__ == '__main__':

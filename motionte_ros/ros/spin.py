@@ -1,0 +1,64 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The one `main` of every node: spin until SIGINT or SIGTERM, report start-up errors."""
+
+import signal
+import sys
+from typing import Callable, Optional, Tuple, Type
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+
+def run_node(make_node: Callable[[], Node], name: str,
+             startup_errors: Tuple[Type[BaseException], ...] = (ValueError,),
+             args=None, on_exit: Optional[Callable[[Node], None]] = None) -> int:
+    """
+    Create a node and spin it; return 0 after SIGINT or SIGTERM, 1 if it cannot start.
+
+    rclpy handles SIGINT.  SIGTERM (what a background process gets, since it
+    ignores SIGINT) shuts the context down from a Python handler, which ends
+    spin(): rclpy's own SIGTERM handler let a process that had imported torch
+    die of the signal (status 143).  A shutdown can also interrupt a callback
+    that is publishing; that is a clean stop too.  `startup_errors` raised
+    while the node is being made are printed as one line naming the node;
+    anything else is a bug and propagates.  `on_exit` runs before the node is
+    destroyed (e.g. to write a report).
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node: Optional[Node] = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as e:  # noqa: B902 (sorted below: clean stop, start-up error or bug)
+        if not rclpy.ok():
+            return 0
+        if node is not None or not isinstance(e, startup_errors):
+            raise
+        print(f'[{name}] cannot start: {e}', file=sys.stderr, flush=True)
+        return 1
+    finally:
+        if node is not None:
+            if on_exit is not None:
+                on_exit(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
