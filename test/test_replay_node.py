@@ -167,6 +167,9 @@ def test_the_evaluator_publishes_running_errors_of_forecasts(tmp_path):
                                                          + (m.model_name,)), 10)
         assert spin_until(executor, lambda: skeletons.get_subscription_count() > 0
                           and forecasts.get_subscription_count() > 0, 30.0)
+        # Matching is complete on our side; give the evaluator's readers time to
+        # match our writers too, or its first samples can be lost (volatile QoS).
+        spin_until(executor, lambda: False, 1.0)
         t0 = 1_765_000_000_000_000_000
         # A body standing still; the forecast puts every joint but the root 15 mm off.
         for k in range(40):
