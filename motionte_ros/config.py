@@ -15,6 +15,7 @@
 """Load YAML (or dicts) into frozen config dataclasses, rejecting unknown keys."""
 
 import dataclasses
+import json
 from pathlib import Path
 import typing
 from typing import Any, Mapping, Type, TypeVar
@@ -68,3 +69,11 @@ def load_yaml(cls: Type[T], path, section: str = '') -> T:
 def to_dict(config) -> dict:
     """Turn a config dataclass into plain Python types (for checkpoints and JSON)."""
     return dataclasses.asdict(config)
+
+
+def write_json(path, data) -> Path:
+    """Write results as indented JSON (what every `--json PATH` option writes); return the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1, default=str))
+    return path

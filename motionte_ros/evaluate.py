@@ -26,13 +26,12 @@ constant-velocity baselines are always scored beside the models.
 import argparse
 from collections import Counter
 from dataclasses import dataclass, field
-import json
 from pathlib import Path
 import sys
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros import checkpoint, metrics
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES, OTHER
 from motionte_ros.models import registry
 import numpy as np
@@ -198,7 +197,7 @@ def main(argv=None) -> int:
         return 1
     print(format_table(results))
     if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=2))
+        write_json(args.json, results)
     if args.png:
         from motionte_ros import plots
         plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},

@@ -27,7 +27,6 @@ the same checkpoint.
 
 import argparse
 from dataclasses import dataclass, field
-import json
 import math
 import os
 from pathlib import Path
@@ -36,7 +35,7 @@ import time
 from typing import Any, Dict, List, Optional, Tuple
 
 from motionte_ros import checkpoint, metrics, skeleton
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
@@ -448,10 +447,9 @@ def main(argv=None) -> int:
                   f"{e['windows_per_s']:10.0f}")
         print(f'best validation MPJPE {result.best_val_mm:.1f} mm -> {result.checkpoint_path}')
         if args.json:
-            Path(args.json).write_text(json.dumps(
-                {'config': to_dict(config), 'history': result.history,
-                 'metrics': result.metrics, 'checkpoint': str(result.checkpoint_path)},
-                indent=2))
+            write_json(args.json, {'config': to_dict(config), 'history': result.history,
+                                   'metrics': result.metrics,
+                                   'checkpoint': str(result.checkpoint_path)})
     if dist.is_initialized():
         dist.destroy_process_group()
     return 0

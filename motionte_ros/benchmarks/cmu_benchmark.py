@@ -46,7 +46,6 @@ actions present.
 
 import argparse
 from dataclasses import dataclass
-import json
 from pathlib import Path
 import re
 import sys
@@ -56,7 +55,7 @@ from motionte_ros import metrics
 from motionte_ros import paths
 from motionte_ros.benchmarks import native
 from motionte_ros.benchmarks.native import JointSet, ModelSpec
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import cmu_expmap
 from motionte_ros.models import registry
 import numpy as np
@@ -253,8 +252,7 @@ def main(argv=None) -> int:
              f"missing here: train {missing['train'] or 'none'}, test {missing['test'] or 'none'}")
     print(native.format_results(results, title))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(results, indent=2, default=str))
+        write_json(args.json, results)
     if args.png:
         plot(results, args.png)
     return 0

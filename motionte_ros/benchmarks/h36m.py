@@ -49,7 +49,6 @@ at most `cross_windows_per_action` seeded windows per action.
 
 import argparse
 from dataclasses import dataclass
-import json
 from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
@@ -58,7 +57,7 @@ from motionte_ros import metrics
 from motionte_ros.benchmarks import native
 from motionte_ros.benchmarks.cmu_benchmark import best_temporal_encoder, with_zero_velocity
 from motionte_ros.benchmarks.native import JointSet, ModelSpec
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import h36m, preprocess
 from motionte_ros.data.windows import make_window_set
 import numpy as np
@@ -260,8 +259,7 @@ def main(argv: Sequence[str] = None) -> int:
         return 1
     print(format_all(results, config))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(results, indent=2, default=str))
+        write_json(args.json, results)
     if args.png:
         from motionte_ros import plots
         curves: Dict[str, Any] = {n: r['average'] for n, r in results['models'].items()}

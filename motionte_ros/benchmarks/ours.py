@@ -29,13 +29,11 @@ baseline at 560 and 1000 ms.
 """
 
 import argparse
-import json
-from pathlib import Path
 import sys
 from typing import Any, Dict, Optional, Sequence
 
 from motionte_ros import checkpoint, evaluate
-from motionte_ros.config import from_dict, load_yaml
+from motionte_ros.config import from_dict, load_yaml, write_json
 from motionte_ros.models import registry
 import numpy as np
 
@@ -126,8 +124,7 @@ def main(argv=None) -> int:
     print(evaluate.format_table(results))
     print(format_targets(results['targets']))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(results, indent=2, default=str))
+        write_json(args.json, results)
     if args.png:
         from motionte_ros import plots
         plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},

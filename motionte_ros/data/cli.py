@@ -21,13 +21,11 @@ draw a filmstrip PNG of one clip.
 """
 
 import argparse
-import json
-from pathlib import Path
 import sys
 import time
 
 from motionte_ros import paths
-from motionte_ros.config import from_dict, load_yaml
+from motionte_ros.config import from_dict, load_yaml, write_json
 from motionte_ros.data.dataset import build_dataset, DataConfig, SPLITS
 
 
@@ -107,7 +105,7 @@ def main(argv=None) -> int:
                        title=f'{name} ({recording.action}, {recording.split})', path=args.png)
         print(f'wrote {args.png}')
     if args.json:
-        Path(args.json).write_text(json.dumps(summary, indent=1))
+        write_json(args.json, summary)
     return 0
 
 

@@ -28,14 +28,13 @@ per N) and reported on the test split beside the raw coverage.
 
 import argparse
 from dataclasses import dataclass, field
-import json
 import math
 from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
 
 from motionte_ros import checkpoint, evaluate, metrics
-from motionte_ros.config import load_yaml, to_dict
+from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.models.uncertainty import CALIBRATION_KEY, mc_dropout_predict
 import numpy as np
 import torch
@@ -192,8 +191,7 @@ def main(argv=None) -> int:
     result = run(args.checkpoint, config, output=args.output)
     print(format_table(result))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 

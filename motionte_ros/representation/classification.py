@@ -32,14 +32,13 @@ per row (PNG).
 
 import argparse
 from dataclasses import dataclass, field
-import json
 from pathlib import Path
 import sys
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 import matplotlib
 from motionte_ros import checkpoint
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
@@ -311,8 +310,7 @@ def main(argv=None) -> int:
     result = run(args.checkpoint, config, out_dir=args.out, progress=True)
     print(format_table(result))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 

@@ -29,14 +29,12 @@ features it changed).
 import argparse
 import copy
 from dataclasses import dataclass, field
-import json
-from pathlib import Path
 import sys
 import time
 from typing import Any, Dict, Tuple
 
 from motionte_ros import checkpoint, evaluate, metrics, skeleton
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.models import registry
 from motionte_ros.train import prediction_loss
@@ -194,8 +192,7 @@ def main(argv=None) -> int:
     result = run(args.checkpoint, config, output=args.output)
     print(format_table(result))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 

@@ -26,13 +26,12 @@ seeded test windows as `motionte evaluate`, beside the intact input.
 
 import argparse
 from dataclasses import dataclass, field
-import json
 from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
 
 from motionte_ros import checkpoint, evaluate, metrics, skeleton
-from motionte_ros.config import load_yaml, to_dict
+from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.models import registry
 import numpy as np
 import torch
@@ -142,8 +141,7 @@ def main(argv=None) -> int:
     result = run(args.checkpoint, config)
     print(format_table(result))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 

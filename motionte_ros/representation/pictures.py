@@ -29,14 +29,13 @@ Pictures of what a temporal encoder learned: `motionte represent pictures --out 
 
 import argparse
 from dataclasses import dataclass, field
-import json
 from pathlib import Path
 import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
 import matplotlib
 from motionte_ros import checkpoint, skeleton
-from motionte_ros.config import from_dict, load_yaml, to_dict
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.data.dataset import build_dataset, DataConfig
 from motionte_ros.data.filmstrip import draw_filmstrip, LIMB_COLOURS
@@ -306,8 +305,7 @@ def main(argv=None) -> int:
     for name in result['files']:
         print(Path(args.out) / name)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 
