@@ -147,6 +147,14 @@ def test_bad_parameters_end_the_node_with_an_error(tmp_path):
     assert 'not found' in (tmp_path / 'replay.log').read_text()
 
 
+def _reported_skeletons(report) -> int:
+    """Return the skeleton count of the evaluator's latest report (-1 before the first)."""
+    try:
+        return json.loads(report.read_text())['counts']['skeletons']
+    except (FileNotFoundError, ValueError):
+        return -1
+
+
 def test_the_evaluator_publishes_running_errors_of_forecasts(tmp_path):
     report = tmp_path / 'report.json'
     names = skeleton.JOINT_NAMES
@@ -185,6 +193,8 @@ def test_the_evaluator_publishes_running_errors_of_forecasts(tmp_path):
             executor.spin_once(timeout_sec=0.005)
         assert spin_until(executor, lambda: {e[4] for e in errors if e[3][1] == 1}
                           == {'h_te', 'zero_velocity'}, 30.0), errors
+        # Reliable QoS: every skeleton arrives; the periodic report shows when.
+        assert spin_until(executor, lambda: _reported_skeletons(report) == 40, 30.0)
         assert _stop(proc) == 0
         executor.shutdown()
         node.destroy_node()
