@@ -48,28 +48,44 @@ def _model_path(arg: str, folder: Path) -> Path:
     """Return the model to time: the given one, the shipped one, or a default-size H-TE."""
     if arg:
         return Path(arg)
-    from motionte_ros import checkpoint
-    from motionte_ros.ros.predictor_node import default_model_path
-    try:
-        return default_model_path()
-    except checkpoint.CheckpointError:
-        from motionte_ros.models import registry
-        # Untrained weights time exactly like trained ones of the same size.
-        path = folder / 'h_te_default_size.pt'
-        checkpoint.save(path, registry.build('h_te', {}), fps=60.0)
-        print(f'no shipped model: timing an untrained default-size H-TE ({path})')
-        return path
+    from motionte_ros import paths
+    found = paths.shipped_model()
+    if found is not None:
+        return found
+    # Untrained weights time exactly like trained ones of the same size; written by
+    # a child process so that this one never imports torch (see _rss_mb).
+    path = folder / 'h_te_default_size.pt'
+    subprocess.run([sys.executable, '-c', 'import sys; from motionte_ros import checkpoint; '
+                    'from motionte_ros.models import registry; checkpoint.save(sys.argv[1], '
+                    "registry.build('h_te', {}), fps=60.0)", str(path)], check=True)
+    print(f'no shipped model: timing an untrained default-size H-TE ({path})')
+    return path
 
 
 def _rss_mb(pid: int) -> dict:
+    """
+    Return the node's resident memory: RSS, its peak and PSS, in MB.
+
+    This process publishes without importing torch, so the node shares no
+    torch library pages with it: RSS is what the node alone holds.  PSS
+    splits pages shared with other processes among them.
+    """
     values = {}
     with open(f'/proc/{pid}/status') as f:
         for line in f:
             key, _, rest = line.partition(':')
             if key in ('VmRSS', 'VmHWM'):
                 values[key] = int(rest.split()[0]) / 1024.0
+    try:
+        with open(f'/proc/{pid}/smaps_rollup') as f:
+            for line in f:
+                if line.startswith('Pss:'):
+                    values['Pss'] = int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return {'rss_mb': values.get('VmRSS', float('nan')),
-            'peak_rss_mb': values.get('VmHWM', float('nan'))}
+            'peak_rss_mb': values.get('VmHWM', float('nan')),
+            'pss_mb': values.get('Pss', float('nan'))}
 
 
 def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, duration_s: float,
@@ -161,6 +177,7 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
                                                               'nan')),
         'inference_share_of_p50': inference_p50 / p50 if lat.size else float('nan'),
         'node_rss_mb': memory['rss_mb'], 'node_peak_rss_mb': memory['peak_rss_mb'],
+        'node_pss_mb': memory['pss_mb'],
         'node_exit_code': node_proc.returncode,
     }
 

@@ -30,7 +30,7 @@ import sys
 import tempfile
 import time
 
-from motionte_ros import checkpoint
+from motionte_ros import checkpoint, cpu
 from motionte_ros.models.uncertainty import mc_dropout_predict
 import numpy as np
 import torch
@@ -50,7 +50,7 @@ def _time_ms(function, repeats: int, warmup: int = 3):
 def run(checkpoint_path, samples=(8, 32), bodies=(1, 4), threads: int = 1,
         repeats: int = 30) -> dict:
     """Return median and p90 latency (ms) of the forecast and of N MC passes per body count."""
-    torch.set_num_threads(threads)
+    cpu.use_cpu(threads)
     ckpt = checkpoint.load(checkpoint_path)
     model = ckpt.model.eval()
     rows = []

@@ -30,7 +30,7 @@ import statistics
 import sys
 import time
 
-from motionte_ros import skeleton
+from motionte_ros import cpu, skeleton
 from motionte_ros.models import registry
 from motionte_ros.train import prediction_loss
 import torch
@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     parser.add_argument('--models', nargs='+', default=list(registry.TEMPORAL_ENCODERS))
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
-    torch.set_num_threads(args.threads)
+    cpu.use_cpu(args.threads)
     rows = [bench(m, args.batch, args.train_batch, args.repeats) for m in args.models]
     print(f'{args.threads} CPU threads ({torch.get_num_threads()} in use); targets: '
           f"H-TE single < {TARGETS['single_ms']} ms, batched >= "

@@ -40,7 +40,7 @@ from pathlib import Path
 import sys
 from typing import Dict, List
 
-from motionte_ros import checkpoint, metrics, skeleton
+from motionte_ros import checkpoint, cpu, metrics, skeleton
 from motionte_ros.data.dataset import DataConfig, resolve_data_root
 from motionte_ros.data.preprocess import normalize, resample
 from motionte_ros.data.readers import read_recording
@@ -185,7 +185,7 @@ def main(argv=None) -> int:
     parser.add_argument('--starts', type=int, default=20, help='warm-up starts per trial')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
-    torch.set_num_threads(1)
+    cpu.use_cpu(1)
     loaded = checkpoint.load(args.model)
     config = DataConfig(data_root=args.data)
     paths = test_trials(resolve_data_root(config), config)

@@ -26,3 +26,4 @@
     output_qos: reliable          # reliable | best_effort | sensor_data
     qos_depth: 100                # queue depth of input and outputs (no silent loss on a slow tick)
     num_threads: 1                # torch CPU threads
+    release_gpu_libraries: true   # page out the CUDA build's GPU libraries (~300 MB RSS)

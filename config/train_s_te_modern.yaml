@@ -1,5 +1,5 @@
-# Train S-TE with the named 'modern' recipe: Glorot init, tanh units, a residual to the last
-# input frame, Adam with cosine decay, a velocity term in the loss and yaw/mirror
+# Train S-TE with the named 'modern' recipe: Glorot init, tanh units, a gated residual to the
+# last input frame, Adam with cosine decay, a velocity term in the loss and yaw/mirror
 # augmentation.
 #   motionte train --config config/train_s_te_modern.yaml --json out/train_s_te_modern.json
 model: s_te
@@ -7,6 +7,7 @@ recipe: modern
 model_config:
   init: xavier            # Glorot-uniform initialisation
   residual: true          # predict offsets from the last observed pose
+  residual_gate: true     # learn the weight of the last pose in each output number (from 1)
   relative_input: false   # the encoder sees the absolute window (true: minus its last pose)
   input_scale: 10.0       # decimetres inside the network
   activation: tanh        # zero-centred hidden units (sigmoid: the paper)

@@ -30,7 +30,7 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import checkpoint, metrics
+from motionte_ros import checkpoint, cpu, metrics
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES, OTHER
 from motionte_ros.models import registry
@@ -112,7 +112,7 @@ def load_test_windows(config: EvalConfig, progress: bool = False):
 def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=None,
         fps: Optional[float] = None, progress: bool = False) -> Dict[str, Any]:
     """Score checkpoints and the baselines on seeded test windows; return the results."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     loaded = [checkpoint.load(p) for p in checkpoint_paths]
     fingerprint = ''
     if windows is None:

@@ -34,7 +34,7 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
-from motionte_ros import checkpoint, metrics, skeleton
+from motionte_ros import checkpoint, cpu, metrics, skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
@@ -310,7 +310,7 @@ def _accuracy(clf, feats, labels, device) -> float:
 
 def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
     """Train `config.model`; keep the best checkpoint; return the best model and history."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     rank, world, device = _distributed()
     assert config.batch_size % world == 0, \
         f'batch size {config.batch_size} must divide among {world} ranks'

@@ -87,6 +87,29 @@ def test_residual_variant_predicts_offsets_from_the_last_pose(name):
     assert torch.equal(model(x), x[:, -1:].expand(-1, 6, -1, -1))
 
 
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_residual_gate_starts_as_the_residual_and_learns_each_outputs_weight(name):
+    torch.manual_seed(0)
+    plain = registry.build(name, {**SMALL[name], 'residual': True}).eval()
+    gated = registry.build(name, {**SMALL[name], 'residual': True,
+                                  'residual_gate': True}).eval()
+    state = {k: v for k, v in gated.state_dict().items() if k != 'residual_gate'}
+    plain.load_state_dict(state)
+    x = _x()
+    torch.testing.assert_close(gated(x), plain(x))  # the gate starts at 1
+    with torch.no_grad():
+        for p in gated.output.parameters():
+            p.zero_()
+        gated.residual_gate[3:] = 0.0  # frames 4.. fall back to the mean pose (0)
+    out = gated(x)
+    assert torch.equal(out[:, :3], x[:, -1:].expand(-1, 3, -1, -1))
+    assert torch.equal(out[:, 3:], torch.zeros_like(out[:, 3:]))
+    gated(x).sum().backward()
+    assert gated.residual_gate.grad is not None and gated.residual_gate.grad.abs().sum() > 0
+    with pytest.raises(AssertionError, match='residual_gate needs residual'):
+        registry.build(name, {**SMALL[name], 'residual_gate': True})
+
+
 def test_h_te_batched_joint_layer_equals_24_linear_layers():
     model = HTE(HTEConfig(**SMALL['h_te'])).eval()
     x = _x()

@@ -45,7 +45,7 @@ import sys
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
-from motionte_ros import metrics, train
+from motionte_ros import cpu, metrics, train
 from motionte_ros.config import from_dict, to_dict
 from motionte_ros.models import registry
 import numpy as np
@@ -188,7 +188,7 @@ def fit(spec: ModelSpec, windows_mm: np.ndarray, input_frames: int, output_frame
     assert windows_mm.ndim == 4 and windows_mm.shape[1] == input_frames + output_frames, \
         f'expected (N, {input_frames + output_frames}, J, 3) windows, got {windows_mm.shape}'
     tc = train_config_of(spec)
-    torch.set_num_threads(tc.num_threads)
+    cpu.use_cpu(tc.num_threads)
     torch.manual_seed(tc.seed)
     mean_mm = windows_mm.reshape(-1, windows_mm.shape[2], 3).mean(axis=0)  # (J, 3)
     model = build_model(spec, input_frames, output_frames, joint_set)

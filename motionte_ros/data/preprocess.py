@@ -23,7 +23,6 @@ from fractions import Fraction
 from typing import Tuple
 
 import numpy as np
-from scipy import signal
 
 # Largest denominator tried when turning a rate ratio into up/down factors.
 _MAX_RATIO_DENOMINATOR = 1000
@@ -50,6 +49,9 @@ def resample(positions: np.ndarray, fps_in: float, fps_out: float) -> np.ndarray
         ratio = Fraction(fps_out / fps_in).limit_denominator(_MAX_RATIO_DENOMINATOR)
         if num_frames < 2:
             return positions[:1].copy()
+        # Imported here: scipy.signal costs the predictor node, which only
+        # interpolates, 0.6 s of start-up and ~90 MB of memory.
+        from scipy import signal
         out = signal.resample_poly(positions.astype(np.float64), ratio.numerator,
                                    ratio.denominator, axis=0, padtype='smooth')
         return out.astype(positions.dtype if positions.dtype.kind == 'f' else np.float64)

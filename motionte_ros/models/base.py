@@ -23,7 +23,9 @@ bottleneck -> upper (sigmoid) -> output (linear) is the same for all.
 
 Named options beyond the paper (all off by default): `residual` adds the
 last observed pose to the decoder's output, so the network predicts
-offsets; `relative_input` feeds the encoder the window minus its last pose;
+offsets; `residual_gate` learns the weight of that pose in each output
+number (T_out x J x 3, from 1), so far horizons can fall back towards the
+trial's mean pose (0 in normalised coordinates); `relative_input` feeds the encoder the window minus its last pose;
 `input_scale` sets network units per metre; `activation` 'tanh' replaces
 the paper's sigmoid; `init` 'xavier' replaces the sparse Gaussian one.
 
@@ -113,7 +115,8 @@ class TemporalEncoder(nn.Module):
     def __init__(self, input_frames: int, output_frames: int, bottleneck_units: int,
                  upper_units: int, residual: bool, input_dropout: float,
                  num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
-                 activation: str = 'sigmoid', relative_input: bool = False):
+                 activation: str = 'sigmoid', relative_input: bool = False,
+                 residual_gate: bool = False):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
@@ -131,6 +134,10 @@ class TemporalEncoder(nn.Module):
         self.relative_input = relative_input
         self.upper = nn.Linear(bottleneck_units, upper_units)
         self.output = nn.Linear(upper_units, output_frames * num_joints * 3)
+        # Weight of the last observed pose in each output number, learnt from 1.
+        assert residual or not residual_gate, 'residual_gate needs residual'
+        self.residual_gate = (nn.Parameter(torch.ones(output_frames, num_joints, 3))
+                              if residual_gate else None)
 
     def encode(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Return hidden features (each (B, D)) including 'lower' and 'bottleneck'."""
@@ -171,7 +178,9 @@ class TemporalEncoder(nn.Module):
         out = self.output(feats['upper']).view(
             x.shape[0], self.output_frames, self.num_joints, 3)  # (B, T_out, J, 3)
         out = out * (1.0 / self.input_scale)
-        if self.residual:
+        if self.residual_gate is not None:
+            out = out + self.residual_gate * last
+        elif self.residual:
             out = out + last
         return out, feats
 

@@ -33,7 +33,7 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
 
-from motionte_ros import checkpoint, evaluate, metrics
+from motionte_ros import checkpoint, cpu, evaluate, metrics
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.models.uncertainty import CALIBRATION_KEY, mc_dropout_predict
 import numpy as np
@@ -117,7 +117,7 @@ def _at_horizons(per_frame: np.ndarray, fps: float, horizons_ms: Sequence[int]) 
 def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_windows=None,
         test_windows=None, fps=None, output=None) -> Dict[str, Any]:
     """Fit the per-frame scales on one split, report raw and calibrated coverage on another."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     ckpt = checkpoint.load(checkpoint_path)
     if fit_windows is None or test_windows is None:
         base = evaluate.EvalConfig(data=dict(config.data))

@@ -37,7 +37,7 @@ import sys
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 import matplotlib
-from motionte_ros import checkpoint
+from motionte_ros import checkpoint, cpu
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
@@ -201,7 +201,7 @@ def run(checkpoint_paths: Sequence, config: ClassifyConfig = ClassifyConfig(),
         out_dir=None, recordings=None, fps: Optional[float] = None,
         progress: bool = False) -> Dict[str, Any]:
     """Classify held-out time steps from every feature; return the table and the corpus."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     loaded = [checkpoint.load(p) for p in checkpoint_paths]
     assert loaded or config.raw_window, 'nothing to classify: no checkpoint and no raw window'
     copies = []

@@ -33,7 +33,7 @@ import sys
 import time
 from typing import Any, Dict, Tuple
 
-from motionte_ros import checkpoint, evaluate, metrics, skeleton
+from motionte_ros import checkpoint, cpu, evaluate, metrics, skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.models import registry
@@ -108,7 +108,7 @@ def finetune_model(model, windows, indices: np.ndarray, config: FinetuneConfig):
 def run(checkpoint_path, config: FinetuneConfig = FinetuneConfig(), output=None,
         train_windows=None, test_windows=None, fps=None) -> Dict[str, Any]:
     """Fine-tune a checkpoint's encoder; return the error tables before and after."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     if config.action and config.action not in labels.CLASS_NAMES:
         raise ValueError(f'unknown action {config.action!r}; expected one of '
                          f"{labels.CLASS_NAMES} or ''")

@@ -30,7 +30,7 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
 
-from motionte_ros import checkpoint, evaluate, metrics, skeleton
+from motionte_ros import checkpoint, cpu, evaluate, metrics, skeleton
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.models import registry
 import numpy as np
@@ -80,7 +80,7 @@ class WithoutLimb(nn.Module):
 def run(checkpoint_paths: Sequence, config: LimbsConfig = LimbsConfig(), windows=None,
         fps=None) -> Dict[str, Any]:
     """Score every checkpoint on intact inputs and with each limb removed."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     loaded = [checkpoint.load(p) for p in checkpoint_paths]
     assert loaded, 'need at least one checkpoint'
     if windows is None:

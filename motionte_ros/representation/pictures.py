@@ -34,7 +34,7 @@ import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
 import matplotlib
-from motionte_ros import checkpoint, skeleton
+from motionte_ros import checkpoint, cpu, skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.data.dataset import build_dataset, DataConfig
@@ -264,7 +264,7 @@ def _forecast_picture(model, ds, config, out, fps):
 def run(checkpoint_path, out_dir, config: PicturesConfig = PicturesConfig(),
         parts: Sequence[str] = ('sta', 'latent', 'forecast')) -> Dict[str, Any]:
     """Draw the chosen pictures of one checkpoint into `out_dir`; return what was drawn."""
-    torch.set_num_threads(config.num_threads)
+    cpu.use_cpu(config.num_threads)
     unknown = sorted(set(parts) - {'sta', 'latent', 'forecast'})
     if unknown:
         raise ValueError(f"unknown pictures {unknown}; expected 'sta', 'latent', 'forecast'")

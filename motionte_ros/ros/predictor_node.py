@@ -32,7 +32,7 @@ from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from motionte_ros import checkpoint, paths, skeleton, trackers
+from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig, RESET_REASONS
@@ -43,7 +43,6 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
-import torch
 from visualization_msgs.msg import MarkerArray
 
 INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
@@ -86,6 +85,9 @@ PARAMETERS = {
                   'are lost unseen when inference falls behind, so keep it above the '
                   'frames that arrive during one slow inference', False),
     'num_threads': (1, 'torch CPU threads for inference', False),
+    'release_gpu_libraries': (True, 'page out the CUDA libraries of a CUDA build of torch, '
+                              'which this CPU node never runs (~300 MB of resident memory)',
+                              False),
 }
 
 
@@ -160,7 +162,7 @@ class PredictorNode(Node):
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=description, read_only=not dynamic))
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
-        torch.set_num_threads(int(p['num_threads']))
+        cpu.use_cpu(int(p['num_threads']))
         path = Path(p['model_path']) if p['model_path'] else default_model_path()
         self.checkpoint = checkpoint.load(path)
         layers = (p['feature_layer'],) if p['feature_layer'] else ()
@@ -201,10 +203,13 @@ class PredictorNode(Node):
         self._inference_ms = deque(maxlen=1000)
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
+        released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
             f'{p["input_topic"]}, {self.predictor.input_frames} -> '
-            f'{self.predictor.output_frames} frames at {self.predictor.fps:g} Hz')
+            f'{self.predictor.output_frames} frames at {self.predictor.fps:g} Hz; '
+            f'resident memory {cpu.resident_mb():.0f} MB ({released_mb:.0f} MB of GPU '
+            'libraries paged out)')
 
     def _pose_array_names(self, p):
         spec = _names_of(p['pose_array_joint_order'] or p['joint_mapping'])
@@ -354,6 +359,7 @@ class PredictorNode(Node):
             'input_to_publish_ms_p99': percentile(self._latency_ms, 99),
             'bodies_evicted': counts.get('evicted', 0),
             'bodies_stale': counts.get('stale', 0),
+            'rss_mb': f'{cpu.resident_mb():.0f}',
             'peak_rss_mb': f'{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}',
             **drops, **resets,
         }
