@@ -22,8 +22,10 @@ publish time; each forecast carries the stamp of the newest frame it used, so
 its receive time minus its stamp is the input-to-forecast latency (one
 machine, one system clock).  Scenarios: one body at 60 Hz and ten bodies at
 30 Hz (all ten published together, as a tracker does per camera frame), for
-each inference mode (in the input callback, or in the predict-rate timer).
-Also reports the node's own inference time and resident memory.
+each inference mode (in the input callback, or in the predict-rate timer),
+and the transport floor: a relay without a model in the node's place
+(latency_floor_node.py).  Also reports the node's own inference time and
+resident memory.
 
     . .venv/env.sh && python bench/bench_latency.py --json build/bench_latency.json
 """
@@ -41,7 +43,7 @@ import time
 import numpy as np
 
 SCENARIOS = ((1, 60.0), (10, 30.0))  # (bodies, Hz)
-MODES = ('callback', 'timer')
+MODES = ('callback', 'timer', 'floor')  # floor: latency_floor_node.py, no model
 
 
 def _model_path(arg: str, folder: Path) -> Path:
@@ -99,10 +101,13 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv
 
-    args = [sys.executable, '-m', 'motionte_ros.ros.predictor_node', '--ros-args',
-            '-p', f'model_path:={model_path}', '-p', 'input_topic:=/bench/skeletons',
-            '-p', f'infer_on_input:={"true" if mode == "callback" else "false"}',
-            '-p', f'num_threads:={num_threads}', '-p', f'predict_rate_hz:={rate_hz}']
+    if mode == 'floor':  # the transport alone: a relay without a model
+        args = [sys.executable, str(Path(__file__).with_name('latency_floor_node.py'))]
+    else:
+        args = [sys.executable, '-m', 'motionte_ros.ros.predictor_node', '--ros-args',
+                '-p', f'model_path:={model_path}', '-p', 'input_topic:=/bench/skeletons',
+                '-p', f'infer_on_input:={"true" if mode == "callback" else "false"}',
+                '-p', f'num_threads:={num_threads}', '-p', f'predict_rate_hz:={rate_hz}']
     node_proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init()
     node = rclpy.create_node('latency_bench')
@@ -189,7 +194,7 @@ def main(argv=None) -> int:
     parser.add_argument('--duration-s', type=float, default=10.0, help='measured seconds')
     parser.add_argument('--warmup-s', type=float, default=2.0, help='ignored first seconds')
     parser.add_argument('--num-threads', type=int, default=1, help="the node's torch threads")
-    parser.add_argument('--modes', default=','.join(MODES), help='callback,timer')
+    parser.add_argument('--modes', default=','.join(MODES), help='callback,timer,floor')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
