@@ -17,8 +17,8 @@ CPU set-up for torch work: thread count and flush-to-zero of denormal floats.
 
 Saturated sigmoid units (the paper's H-TE with its sparse Gaussian
 initialisation) produce gradients below 1e-38; denormal arithmetic on them
-made a training step 2.5 times slower (bench/bench_models.py: 3,200 against
-8,300 windows/s on 2 threads).  Flushing them to zero changes no result
+made an H-TE training step 2.5 times slower (3,200 against 8,300 windows/s
+on 2 threads; docs/models.md, "Speed").  Flushing them to zero changes no result
 above 1e-38.  The flag is a per-thread CPU state that threads inherit when
 they are created, so `use_cpu` must run before the first parallel torch op
 starts torch's thread pool (the start of every command and node does it).
@@ -68,7 +68,8 @@ def release_gpu_library_pages() -> float:
     import ctypes.util
     try:
         libc = ctypes.CDLL(ctypes.util.find_library('c') or None, use_errno=True)
-        maps = open('/proc/self/maps').read().splitlines()
+        with open('/proc/self/maps') as f:
+            maps = f.read().splitlines()
     except OSError:
         return 0.0
     libc.madvise.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)

@@ -25,9 +25,10 @@ Named options beyond the paper (all off by default): `residual` adds the
 last observed pose to the decoder's output, so the network predicts
 offsets; `residual_gate` learns the weight of that pose in each output
 number (T_out x J x 3, from 1), so far horizons can fall back towards the
-trial's mean pose (0 in normalised coordinates); `relative_input` feeds the encoder the window minus its last pose;
-`input_scale` sets network units per metre; `activation` 'tanh' replaces
-the paper's sigmoid; `init` 'xavier' replaces the sparse Gaussian one.
+trial's mean pose (0 in normalised coordinates); `relative_input` feeds
+the encoder the window minus its last pose; `input_scale` sets network
+units per metre; `activation` 'tanh' replaces the paper's sigmoid; `init`
+'xavier' replaces the sparse Gaussian one.
 
 Input dropout: the paper trains with "increasing input dropout".  We read it
 as one dropout probability on the input coordinates that the trainer raises
