@@ -34,3 +34,16 @@ def tiny_checkpoint(tmp_path_factory):
     """Return the path of a tiny H-TE checkpoint trained on synthetic motion (seconds)."""
     from motionte_ros.models.testing import make_tiny_checkpoint
     return make_tiny_checkpoint(tmp_path_factory.mktemp('tiny_checkpoint') / 'h_te_tiny.pt')
+
+
+@pytest.fixture(autouse=True)
+def _denormals_restored():
+    """
+    Turn flush-to-zero off again after each test.
+
+    Commands under test call cpu.use_cpu, which sets it for the whole
+    process; hypothesis refuses to draw floats while subnormals are flushed.
+    """
+    yield
+    import torch
+    torch.set_flush_denormal(False)
