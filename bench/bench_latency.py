@@ -55,39 +55,13 @@ def _model_path(arg: str, folder: Path) -> Path:
     if found is not None:
         return found
     # Untrained weights time exactly like trained ones of the same size; written by
-    # a child process so that this one never imports torch (see _rss_mb).
+    # a child process so that this one never imports torch (see run_scenario).
     path = folder / 'h_te_default_size.pt'
     subprocess.run([sys.executable, '-c', 'import sys; from motionte_ros import checkpoint; '
                     'from motionte_ros.models import registry; checkpoint.save(sys.argv[1], '
                     "registry.build('h_te', {}), fps=60.0)", str(path)], check=True)
     print(f'no shipped model: timing an untrained default-size H-TE ({path})')
     return path
-
-
-def _rss_mb(pid: int) -> dict:
-    """
-    Return the node's resident memory: RSS, its peak and PSS, in MB.
-
-    This process publishes without importing torch, so the node shares no
-    torch library pages with it: RSS is what the node alone holds.  PSS
-    splits pages shared with other processes among them.
-    """
-    values = {}
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            key, _, rest = line.partition(':')
-            if key in ('VmRSS', 'VmHWM'):
-                values[key] = int(rest.split()[0]) / 1024.0
-    try:
-        with open(f'/proc/{pid}/smaps_rollup') as f:
-            for line in f:
-                if line.startswith('Pss:'):
-                    values['Pss'] = int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return {'rss_mb': values.get('VmRSS', float('nan')),
-            'peak_rss_mb': values.get('VmHWM', float('nan')),
-            'pss_mb': values.get('Pss', float('nan'))}
 
 
 def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, duration_s: float,
@@ -98,6 +72,7 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
     from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
     from diagnostic_msgs.msg import DiagnosticArray
     from motionte_ros import skeleton
+    from motionte_ros.memory import process_memory_mb
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv
 
@@ -156,7 +131,9 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
         end = started['t'] + warmup_s + duration_s
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)
-        memory = _rss_mb(node_proc.pid)
+        # This process publishes without importing torch, so the node shares no
+        # torch library pages with it: the node's RSS is what it alone holds.
+        memory = process_memory_mb(node_proc.pid, pss=True)
         diag_deadline = time.monotonic() + 1.5  # one more diagnostics message
         while time.monotonic() < diag_deadline:
             executor.spin_once(timeout_sec=0.05)

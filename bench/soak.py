@@ -36,6 +36,7 @@ import time
 
 from motionte_ros import demo
 from motionte_ros import paths
+from motionte_ros.memory import process_memory_mb
 from motionte_ros.msg import MotionForecast, Skeleton
 import rclpy
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
@@ -45,14 +46,6 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: I100  (a ROS message, l
 BODIES = 4
 FPS = 60.0
 SPACING_M = 1.5
-
-
-def rss_mb(pid: int) -> float:
-    """Return the resident set size of a process in MiB."""
-    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
-        if line.startswith('VmRSS:'):
-            return int(line.split()[1]) / 1024.0
-    return float('nan')
 
 
 def cpu_s(pid: int) -> float:
@@ -130,7 +123,8 @@ def main(argv=None) -> int:
             if crashed:
                 break
             samples.append((time.monotonic() - play_start,
-                            {n: rss_mb(p.proc.pid) for n, p in processes.items()}))
+                            {n: process_memory_mb(p.proc.pid)['rss_mb']
+                             for n, p in processes.items()}))
             next_sample += 5.0
     elapsed_s = time.monotonic() - play_start
     cpu = {n: cpu_s(p.proc.pid) for n, p in processes.items() if p.proc.poll() is None}

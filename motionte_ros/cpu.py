@@ -24,6 +24,7 @@ they are created, so `use_cpu` must run before the first parallel torch op
 starts torch's thread pool (the start of every command and node does it).
 """
 
+from motionte_ros.memory import process_memory_mb
 import torch
 
 
@@ -38,18 +39,6 @@ def use_cpu(num_threads: int) -> None:
 _GPU_LIBRARY_MARKERS = ('/nvidia/', 'libtorch_cuda', 'libc10_cuda', 'libnccl', 'libcusparseLt',
                         'libnvshmem', 'libcudnn', 'libcublas', 'libnvrtc', 'libnvJitLink')
 _MADV_PAGEOUT = 21  # Linux >= 5.4: reclaim these pages now
-
-
-def resident_mb() -> float:
-    """Return this process's resident memory (VmRSS) in MB, NaN where /proc is absent."""
-    try:
-        with open('/proc/self/status') as f:
-            for line in f:
-                if line.startswith('VmRSS:'):
-                    return int(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return float('nan')
 
 
 def release_gpu_library_pages() -> float:
@@ -73,7 +62,7 @@ def release_gpu_library_pages() -> float:
     except OSError:
         return 0.0
     libc.madvise.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
-    before = resident_mb()
+    before = process_memory_mb()['rss_mb']
     for line in maps:
         fields = line.split()
         if len(fields) < 6 or 'w' in fields[1]:
@@ -81,4 +70,4 @@ def release_gpu_library_pages() -> float:
         if any(marker in fields[5] for marker in _GPU_LIBRARY_MARKERS):
             start, end = (int(a, 16) for a in fields[0].split('-'))
             libc.madvise(start, end - start, _MADV_PAGEOUT)  # failure: pages just stay
-    return max(0.0, before - resident_mb())
+    return max(0.0, before - process_memory_mb()['rss_mb'])

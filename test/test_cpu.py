@@ -12,11 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""CPU set-up: denormals flushed, threads set, GPU library pages released safely."""
+"""CPU set-up and process memory: denormals, threads, GPU library pages, /proc figures."""
 
 import math
 
 from motionte_ros import cpu
+from motionte_ros.memory import process_memory_mb
+import pytest
 import torch
 
 
@@ -28,9 +30,17 @@ def test_use_cpu_flushes_denormals_and_sets_the_threads():
     assert float(torch.tensor([1e-30]) * 1.0) > 0.0  # normal numbers are untouched
 
 
+def test_process_memory_reads_this_process():
+    memory = process_memory_mb(pss=True)
+    if math.isnan(memory['rss_mb']):
+        pytest.skip('no /proc here')
+    assert 10.0 < memory['rss_mb'] <= memory['peak_rss_mb']
+    assert 0.0 < memory['pss_mb'] <= memory['rss_mb'] + 1.0
+    assert math.isnan(process_memory_mb()['pss_mb'])  # only read when asked
+    assert math.isnan(process_memory_mb(2 ** 30)['rss_mb'])  # no such process
+
+
 def test_releasing_gpu_library_pages_keeps_torch_working():
-    before = cpu.resident_mb()
-    assert before > 10.0 or math.isnan(before)
     freed_mb = cpu.release_gpu_library_pages()
     assert freed_mb >= 0.0
     layer = torch.nn.Linear(30, 20)

@@ -25,7 +25,6 @@ config/predict.yaml; see docs/predictor.md.
 
 from collections import deque
 from pathlib import Path
-import resource
 import sys
 import time
 from typing import Dict, Tuple
@@ -33,6 +32,7 @@ from typing import Dict, Tuple
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
 from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
+from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig, RESET_REASONS
@@ -208,7 +208,7 @@ class PredictorNode(Node):
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
             f'{p["input_topic"]}, {self.predictor.input_frames} -> '
             f'{self.predictor.output_frames} frames at {self.predictor.fps:g} Hz; '
-            f'resident memory {cpu.resident_mb():.0f} MB ({released_mb:.0f} MB of GPU '
+            f'resident memory {process_memory_mb()["rss_mb"]:.0f} MB ({released_mb:.0f} MB of GPU '
             'libraries paged out)')
 
     def _pose_array_names(self, p):
@@ -344,6 +344,7 @@ class PredictorNode(Node):
 
     def _publish_diagnostics(self):
         counts = self.predictor.counters()
+        memory = process_memory_mb()
         drops = {k: v for k, v in counts.items() if k.startswith('drop/')}
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
 
@@ -359,8 +360,8 @@ class PredictorNode(Node):
             'input_to_publish_ms_p99': percentile(self._latency_ms, 99),
             'bodies_evicted': counts.get('evicted', 0),
             'bodies_stale': counts.get('stale', 0),
-            'rss_mb': f'{cpu.resident_mb():.0f}',
-            'peak_rss_mb': f'{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}',
+            'rss_mb': f'{memory["rss_mb"]:.0f}',
+            'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
             **drops, **resets,
         }
         level = 'WARN' if drops else 'OK'
