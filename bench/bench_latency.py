@@ -31,7 +31,6 @@ resident memory.
 """
 
 import argparse
-import json
 import os
 from pathlib import Path
 import signal
@@ -40,6 +39,7 @@ import sys
 import tempfile
 import time
 
+from motionte_ros.config import write_json
 import numpy as np
 
 SCENARIOS = ((1, 60.0), (10, 30.0))  # (bodies, Hz)
@@ -158,6 +158,9 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
         'node_input_to_publish_p50_ms': float(diagnostics.get('input_to_publish_ms_p50',
                                                               'nan')),
         'inference_share_of_p50': inference_p50 / p50 if lat.size else float('nan'),
+        'node_forecasts_per_batch': (
+            float(diagnostics['forecasts']) / float(diagnostics['batches'])
+            if float(diagnostics.get('batches', 0)) else float('nan')),
         'node_rss_mb': memory['rss_mb'], 'node_peak_rss_mb': memory['peak_rss_mb'],
         'node_pss_mb': memory['pss_mb'],
         'node_exit_code': node_proc.returncode,
@@ -172,30 +175,52 @@ def main(argv=None) -> int:
     parser.add_argument('--warmup-s', type=float, default=2.0, help='ignored first seconds')
     parser.add_argument('--num-threads', type=int, default=1, help="the node's torch threads")
     parser.add_argument('--modes', default=','.join(MODES), help='callback,timer,floor')
+    parser.add_argument('--runs', type=int, default=1,
+                        help='runs of every scenario (the spread between runs on a shared '
+                        'machine is larger than within one)')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     with tempfile.TemporaryDirectory() as tmp:
         model_path = _model_path(args.model, Path(tmp))
-        results = [run_scenario(model_path, mode, bodies, rate, args.duration_s,
-                                args.warmup_s, args.num_threads)
+        results = [{**run_scenario(model_path, mode, bodies, rate, args.duration_s,
+                                   args.warmup_s, args.num_threads), 'run': run}
+                   for run in range(args.runs)
                    for mode in args.modes.split(',') for bodies, rate in SCENARIOS]
-    header = (f'{"mode":9s} {"bodies":>6s} {"Hz":>5s} {"n":>6s} {"p50 ms":>7s} {"p90 ms":>7s} '
-              f'{"p99 ms":>7s} {"max ms":>7s} {"infer ms":>8s} {"share":>6s} {"RSS MB":>7s}')
+    header = (f'{"run":>3s} {"mode":9s} {"bodies":>6s} {"Hz":>5s} {"n":>6s} {"p50 ms":>7s} '
+              f'{"p90 ms":>7s} {"p99 ms":>7s} {"max ms":>7s} {"infer ms":>8s} {"share":>6s} '
+              f'{"RSS MB":>7s}')
     print(f'model: {model_path}, node torch threads: {args.num_threads}')
     print(header)
     for r in results:
-        print(f'{r["mode"]:9s} {r["bodies"]:6d} {r["rate_hz"]:5.0f} {r["forecasts"]:6d} '
-              f'{r["p50_ms"]:7.2f} {r["p90_ms"]:7.2f} {r["p99_ms"]:7.2f} {r["max_ms"]:7.2f} '
-              f'{r["node_inference_p50_ms"]:8.2f} {r["inference_share_of_p50"]:6.0%} '
-              f'{r["node_rss_mb"]:7.0f}')
+        print(f'{r["run"]:3d} {r["mode"]:9s} {r["bodies"]:6d} {r["rate_hz"]:5.0f} '
+              f'{r["forecasts"]:6d} {r["p50_ms"]:7.2f} {r["p90_ms"]:7.2f} {r["p99_ms"]:7.2f} '
+              f'{r["max_ms"]:7.2f} {r["node_inference_p50_ms"]:8.2f} '
+              f'{r["inference_share_of_p50"]:6.0%} {r["node_rss_mb"]:7.0f}')
+    summary = _median_over_runs(results)
+    if args.runs > 1:
+        print(f'median over {args.runs} runs:')
+        for key, r in summary.items():
+            print(f'    {key}: p50 {r["p50_ms"]:.2f} ms, p99 {r["p99_ms"]:.2f} ms '
+                  f'(p99 of the runs {r["p99_ms_min"]:.2f}-{r["p99_ms_max"]:.2f})')
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({'model': str(model_path),
-                                         'num_threads': args.num_threads,
-                                         'results': results}, indent=2))
+        write_json(args.json, {'model': str(model_path), 'num_threads': args.num_threads,
+                               'runs': args.runs, 'results': results,
+                               'median_over_runs': summary})
     return 0
+
+
+def _median_over_runs(results) -> dict:
+    """Per mode and scenario: the median p50 and p99 over the runs, and the p99 range."""
+    summary = {}
+    for key in dict.fromkeys(f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz' for r in results):
+        runs = [r for r in results if f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz' == key]
+        p99 = [r['p99_ms'] for r in runs]
+        summary[key] = {'p50_ms': float(np.median([r['p50_ms'] for r in runs])),
+                        'p99_ms': float(np.median(p99)), 'p99_ms_min': float(min(p99)),
+                        'p99_ms_max': float(max(p99)), 'runs': len(runs)}
+    return summary
 
 
 if __name__ == '__main__':

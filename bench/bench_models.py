@@ -20,17 +20,18 @@ Speed of the temporal encoders on the CPU: one window, batches, and training.
 For each model: the median latency of one window (B = 1, inference mode),
 the throughput of batched inference (windows/s) and of training steps
 (forward, backward and an SGD step with input dropout, windows/s).  Models
-have their default (paper) sizes: 100 -> 100 frames of 24 joints.
+have their default (paper) sizes: 100 -> 100 frames of 24 joints;
+`--output-dct-coefficients 20` times them with the DCT output head of the
+shipped model instead.
 """
 
 import argparse
-import json
-from pathlib import Path
 import statistics
 import sys
 import time
 
 from motionte_ros import cpu, skeleton
+from motionte_ros.config import write_json
 from motionte_ros.models import registry
 from motionte_ros.train import prediction_loss
 import torch
@@ -47,9 +48,10 @@ def _timed(fn, repeats: int):
     return times
 
 
-def bench(name: str, batch: int, train_batch: int, repeats: int) -> dict:
-    """Return the latency and throughputs of model `name`."""
-    model = registry.build(name).eval()
+def bench(name: str, batch: int, train_batch: int, repeats: int,
+          model_config: dict = None) -> dict:
+    """Return the latency and throughputs of model `name` (registry config overrides)."""
+    model = registry.build(name, model_config).eval()
     frames = model.input_frames
     one = 0.1 * torch.randn(1, frames, skeleton.NUM_JOINTS, 3)
     many = 0.1 * torch.randn(batch, frames, skeleton.NUM_JOINTS, 3)
@@ -70,7 +72,8 @@ def bench(name: str, batch: int, train_batch: int, repeats: int) -> dict:
         opt.step()
     step()
     steps = _timed(step, max(3, repeats // 200))
-    return {'model': name, 'parameters': sum(p.numel() for p in model.parameters()),
+    return {'model': name, 'model_config': dict(model_config or {}),
+            'parameters': sum(p.numel() for p in model.parameters()),
             'single_ms': 1000 * statistics.median(single),
             'single_p90_ms': 1000 * sorted(single)[int(0.9 * len(single))],
             'batched_windows_per_s': batch / statistics.median(batched),
@@ -85,10 +88,15 @@ def main(argv=None) -> int:
     parser.add_argument('--train-batch', type=int, default=400, help='windows per step')
     parser.add_argument('--repeats', type=int, default=1000, help='single-window calls')
     parser.add_argument('--models', nargs='+', default=list(registry.TEMPORAL_ENCODERS))
+    parser.add_argument('--output-dct-coefficients', type=int, default=0,
+                        help='DCT output head of K coefficients (0: output frames)')
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(args.threads)
-    rows = [bench(m, args.batch, args.train_batch, args.repeats) for m in args.models]
+    overrides = ({'residual': True, 'output_dct_coefficients': args.output_dct_coefficients}
+                 if args.output_dct_coefficients else {})
+    rows = [bench(m, args.batch, args.train_batch, args.repeats, overrides)
+            for m in args.models]
     print(f'{args.threads} CPU threads ({torch.get_num_threads()} in use); targets: '
           f"H-TE single < {TARGETS['single_ms']} ms, batched >= "
           f"{TARGETS['batched_windows_per_s']}/s, training >= "
@@ -100,11 +108,9 @@ def main(argv=None) -> int:
               f"{r['single_p90_ms']:8.3f} {r['batched_windows_per_s']:14.0f} "
               f"{r['train_windows_per_s']:12.0f}")
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({'threads': args.threads, 'batch': args.batch,
-                                               'train_batch': args.train_batch,
-                                               'targets': TARGETS, 'results': rows},
-                                              indent=2))
+        write_json(args.json, {'threads': args.threads, 'batch': args.batch,
+                               'train_batch': args.train_batch, 'targets': TARGETS,
+                               'results': rows})
     return 0
 
 

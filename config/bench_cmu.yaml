@@ -44,3 +44,13 @@ models:
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
             velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
             num_threads: 2}
+  # That, with the gated residual and the DCT output head (the 10 lowest of 25 frequencies).
+  - label: h_te_dct_in10
+    model: h_te
+    input_frames: 10
+    model_config: {residual: true, residual_gate: true, output_dct_coefficients: 10,
+                   init: xavier, activation: tanh, input_scale: 10.0}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
+            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
+            num_threads: 2}

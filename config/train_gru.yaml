@@ -2,8 +2,8 @@
 # the same windows, split and trainer as the temporal encoders (motionte_ros/models/gru.py).
 #   motionte train --config config/train_gru.yaml --json out/train_gru.json
 # Sized for the shared 2-core CPU: a 256-unit cell (the paper: 1024) stepping every
-# 3rd frame (20 Hz; the paper runs at 25 Hz), a seeded 3000 of the 8792 training windows
-# per epoch and a 5-minute budget (training stops after the epoch that passes it).
+# 3rd frame (20 Hz; the paper runs at 25 Hz).  All 8792 training windows for 25 epochs,
+# the temporal encoders' epoch count (about 4 minutes with denormals flushed to zero).
 model: gru
 recipe: modern
 model_config:
@@ -15,7 +15,7 @@ data:
   input_frames: 100
   output_frames: 100
   stride_frames: 2        # the temporal encoders' windows
-epochs: 3
+epochs: 25
 batch_size: 64
 optimizer: adam
 lr: 0.001
@@ -25,9 +25,9 @@ input_dropout_start: 0.0  # the paper's GRU uses no input dropout
 input_dropout_end: 0.0
 velocity_loss_weight: 0.0
 loss_reduction: mean
-max_train_windows: 3000
+max_train_windows: 0       # all
 max_val_windows: 144      # the whole validation split
-time_budget_s: 300
+time_budget_s: 900         # safety stop on a busy machine (after the epoch that passes it)
 classifier_epochs: 0      # a baseline: no action classifier
 seed: 0
 num_threads: 2

@@ -1,6 +1,6 @@
 # Train S-TE with the named 'modern' recipe: Glorot init, tanh units, a gated residual to the
-# last input frame, Adam with cosine decay, a velocity term in the loss and yaw/mirror
-# augmentation.
+# last input frame, a DCT output head (the 20 lowest temporal frequencies), Adam with cosine
+# decay over batches of 100, a velocity term in the loss and yaw/mirror augmentation.
 #   motionte train --config config/train_s_te_modern.yaml --json out/train_s_te_modern.json
 model: s_te
 recipe: modern
@@ -8,6 +8,7 @@ model_config:
   init: xavier            # Glorot-uniform initialisation
   residual: true          # predict offsets from the last observed pose
   residual_gate: true     # learn the weight of the last pose in each output number (from 1)
+  output_dct_coefficients: 20  # predict the 20 lowest DCT coefficients of each coordinate
   relative_input: false   # the encoder sees the absolute window (true: minus its last pose)
   input_scale: 10.0       # decimetres inside the network
   activation: tanh        # zero-centred hidden units (sigmoid: the paper)
@@ -15,9 +16,9 @@ data:
   fps: 60.0
   input_frames: 100
   output_frames: 100
-  stride_frames: 5        # twice as many training windows as the default 10
+  stride_frames: 2        # five times as many training windows as the default 10
 epochs: 25
-batch_size: 400
+batch_size: 100          # the paper: 300-500; 4x the steps per epoch
 optimizer: adam
 lr: 0.001
 lr_final_fraction: 0.05

@@ -18,7 +18,7 @@ The pure online predictor: per-body buffers, resampling, normalisation, batched 
 Frames of tracked bodies arrive one at a time (`add_frame`) at any rate and
 with jitter; each body keeps a bounded ring buffer of raw frames.  `step`
 resamples every due body's buffer by timestamp to the model's frame rate
-(data.preprocess.interpolate_at), normalises the window as the model expects
+(data.preprocess.interpolation_weights), normalises the window as the model expects
 and runs one batched forward pass for all of them.  See docs/predictor.md.
 
 Normalisation online: the root (pelvis) is removed per frame as offline.
@@ -39,7 +39,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros import skeleton
 from motionte_ros import trackers
-from motionte_ros.data.preprocess import interpolate_at
+from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
 from motionte_ros.models.uncertainty import calibration_scale
 import numpy as np
@@ -381,23 +381,42 @@ class Predictor:
             return span_s >= -self._query_s[0] - 1e-6
         return span_s >= min(self.config.min_warmup_s, -self._query_s[0])
 
-    def _window(self, body: _Body) -> Tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-        """Return the normalised window (T, 24, 3), mean pose (24, 3), roots (T, 3), padded."""
-        times_ns, rows = body.ordered(body.last_stamp_ns + self._window_ns)
-        times_s = (times_ns - times_ns[-1]) / NS_PER_S  # (n,) <= 0
-        padded = bool(times_s[0] > self._query_s[0] + 1e-9)
-        query_s = np.maximum(self._query_s, times_s[0])
-        window = interpolate_at(times_s, rows, query_s)  # (T, 99)
-        centred = window[:, :3 * _J].reshape(-1, _J, 3)
-        valid = window[:, _VALID] > 1.0 - 1e-6  # both neighbours valid
+    def _windows(self, bodies: Sequence[_Body]
+                 ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Return windows (B, T, 24, 3), mean poses (B, 24, 3), roots (B, T, 3) and padded (B,).
+
+        Each buffer is resampled at the model's rate ending at its newest frame
+        (linear interpolation, clamped at its oldest frame: the 'pad' warm-up);
+        the blend, validity and normalisation then run once for all bodies.
+        """
+        lefts = np.empty((len(bodies), self.input_frames), dtype=np.intp)
+        rights = np.empty_like(lefts)
+        weights = np.empty(lefts.shape)
+        padded = np.empty(len(bodies), dtype=bool)
+        rows, offset = [], 0
+        for b, body in enumerate(bodies):
+            times_ns, body_rows = body.ordered(body.last_stamp_ns + self._window_ns)
+            times_s = (times_ns - times_ns[-1]) / NS_PER_S  # (n,) <= 0, increasing
+            padded[b] = times_s[0] > self._query_s[0] + 1e-9
+            left, right, weight = interpolation_weights(
+                times_s, np.maximum(self._query_s, times_s[0]))
+            lefts[b], rights[b], weights[b] = left + offset, right + offset, weight
+            rows.append(body_rows)
+            offset += len(body_rows)
+        stacked = np.concatenate(rows)  # (sum n, 99)
+        w = weights[..., None]
+        window = (1.0 - w) * stacked[lefts] + w * stacked[rights]  # (B, T, 99)
+        centred = window[..., :3 * _J].reshape(len(bodies), -1, _J, 3)
+        valid = window[..., _VALID] > 1.0 - 1e-6  # (B, T, 24): both neighbours valid
         if self.config.mean_pose == 'running':
-            mean_m = body.mean_m.copy()
+            mean_m = np.stack([body.mean_m for body in bodies])
         else:
-            counts = valid.sum(axis=0)  # (24,)
-            sums = np.where(valid[..., None], centred, 0.0).sum(axis=0)
-            mean_m = sums / np.maximum(counts, 1)[:, None]
-        x = np.where(valid[..., None], centred - mean_m, 0.0)  # missing joints: zero
-        return x, mean_m, window[:, _ROOT], padded
+            counts = valid.sum(axis=1)  # (B, 24)
+            sums = np.where(valid[..., None], centred, 0.0).sum(axis=1)
+            mean_m = sums / np.maximum(counts, 1)[..., None]
+        x = np.where(valid[..., None], centred - mean_m[:, None], 0.0)  # missing joints: zero
+        return x, mean_m, window[..., _ROOT], padded
 
     def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
         """Forecast every due body (new data, window ready), or only those of `body_ids`."""
@@ -409,10 +428,9 @@ class Predictor:
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
             return []
-        windows = [self._window(body) for _, body in due]
-        x = torch.from_numpy(np.stack([w[0] for w in windows]).astype(np.float32))
+        x, mean_m, roots_m, padded = self._windows([body for _, body in due])
         start = time.perf_counter()
-        forecast, feats, spread = self._infer(x)
+        forecast, feats, spread = self._infer(torch.from_numpy(x.astype(np.float32)))
         self.last_inference_s = time.perf_counter() - start
         self.counts['batches'] += 1
         self.counts['forecasts'] += len(due)
@@ -421,24 +439,26 @@ class Predictor:
             clf = self.checkpoint.classifier
             with torch.inference_mode():
                 probs = clf.probabilities(feats[self.checkpoint.classifier_feature]).numpy()
+        root = roots_m[:, -1]  # (B, 3)
+        if self.config.extrapolate_root:
+            velocity = (root - roots_m[:, -1 - self._root_lag]) \
+                / (self._root_lag * self._period_s)  # (B, 3) m/s
+            future_roots = root[:, None] + self._future_k[:, None] * velocity[:, None]
+        else:
+            future_roots = np.broadcast_to(root[:, None], (len(due), self.output_frames, 3))
+        # (B, K, 24, 3) metres in each body's frame
+        positions = (forecast + mean_m[:, None] + future_roots[:, :, None]).astype(np.float32)
+        features = {name: feats[name].numpy().astype(np.float32)
+                    for name in self.config.feature_layers}
         outputs = []
-        for i, ((body_id, body), (_, mean_m, roots_m, padded)) in enumerate(zip(due, windows)):
-            root = roots_m[-1]
-            if self.config.extrapolate_root:
-                velocity = (roots_m[-1] - roots_m[-1 - self._root_lag]) \
-                    / (self._root_lag * self._period_s)  # (3,) m/s
-                future_roots = root + self._future_k[:, None] * velocity  # (K, 3)
-            else:
-                future_roots = np.broadcast_to(root, (self.output_frames, 3))
-            positions = forecast[i] + mean_m + future_roots[:, None]  # (K, 24, 3)
+        for i, (body_id, body) in enumerate(due):
             outputs.append(BodyOutput(
                 body_id=body_id, stamp_ns=body.last_stamp_ns, frame_id=body.frame_id,
-                frame_period_ns=self.frame_period_ns, forecast_m=positions.astype(np.float32),
+                frame_period_ns=self.frame_period_ns, forecast_m=positions[i],
                 uncertainty_m=None if spread is None else spread[i],
-                features={name: feats[name][i].numpy().astype(np.float32)
-                          for name in self.config.feature_layers},
+                features={name: values[i] for name, values in features.items()},
                 action_probabilities=None if probs is None else probs[i].astype(np.float32),
-                observed_m=body.observed_m.copy(), padded=padded))
+                observed_m=body.observed_m.copy(), padded=bool(padded[i])))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs

@@ -14,7 +14,7 @@
 
 """Temporal encoders, baselines, classifier and MC dropout: shapes, structure, values."""
 
-from motionte_ros import skeleton
+from motionte_ros import dct, skeleton
 from motionte_ros.models import registry
 from motionte_ros.models.base import drop_joints, init_weight_
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
@@ -108,6 +108,25 @@ def test_residual_gate_starts_as_the_residual_and_learns_each_outputs_weight(nam
     assert gated.residual_gate.grad is not None and gated.residual_gate.grad.abs().sum() > 0
     with pytest.raises(AssertionError, match='residual_gate needs residual'):
         registry.build(name, {**SMALL[name], 'residual_gate': True})
+
+
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_dct_output_head_predicts_only_the_lowest_frequencies(name):
+    k = 3
+    model = registry.build(name, {**SMALL[name], 'residual': True,
+                                  'output_dct_coefficients': k}).eval()
+    assert model.output.out_features == k * skeleton.NUM_JOINTS * 3  # not 6 frames' worth
+    x = _x()
+    offsets = model(x) - x[:, -1:]  # (B, 6, J, 3)
+    coefficients = dct.dct(offsets.double(), dim=1)
+    assert coefficients[:, k:].abs().max() < 1e-6  # nothing above the K lowest
+    assert coefficients[:, :k].abs().max() > 1e-3
+    # The coefficients the output layer emits are those of the forecast, in order.
+    with torch.no_grad():
+        emitted = model.output(model.features(x)['upper']).view(3, k, -1) / model.input_scale
+    torch.testing.assert_close(coefficients[:, :k].reshape(3, k, -1).float(), emitted)
+    with pytest.raises(AssertionError, match='output_dct_coefficients must lie in 0..6'):
+        registry.build(name, {**SMALL[name], 'output_dct_coefficients': 7})
 
 
 def test_h_te_batched_joint_layer_equals_24_linear_layers():

@@ -176,6 +176,43 @@ def test_one_batch_for_all_due_bodies(loaded):
                                    atol=1e-5)
 
 
+@pytest.mark.parametrize('mean_pose', ['running', 'window'])
+def test_a_batch_of_different_bodies_equals_each_body_alone(loaded, mean_pose):
+    # Full 60 Hz, jittered 30 Hz, a padded warm-up and a missing joint in one batch.
+    rng = np.random.default_rng(4)
+    jitter_s = np.arange(60) / 30.0 + rng.uniform(-0.004, 0.004, size=60)
+    streams = {
+        'full': (_grid_ns(120), 0),
+        'jittered': (T0_NS + np.round(jitter_s * 1e9).astype(np.int64), 1),
+        'warming_up': (_grid_ns(20), 2),
+        'one_hand': (_grid_ns(110), 3),
+    }
+    config = PredictorConfig(warmup='pad', min_warmup_s=0.25, mean_pose=mean_pose,
+                             extrapolate_root=True, feature_layers=('bottleneck',))
+    confidence = np.ones(24)
+    confidence[skeleton.JOINT_INDEX['right_hand']] = 0.0
+    batched = Predictor(loaded, config)
+    alone = {}
+    for body, (stamps, seed) in streams.items():
+        poses = _motion((stamps - T0_NS) / 1e9, seed=seed)
+        conf = confidence if body == 'one_hand' else None
+        alone[body] = Predictor(loaded, config)
+        for predictor in (batched, alone[body]):
+            for s, pose in zip(stamps, poses):
+                assert predictor.add_frame(body, int(s), 'world', NAMES, pose, conf) == ACCEPTED
+    now_ns = int(max(stamps[-1] for stamps, _ in streams.values()))
+    outputs = {out.body_id: out for out in batched.step(now_ns)}
+    assert batched.counters()['batches'] == 1 and sorted(outputs) == sorted(streams)
+    for body, predictor in alone.items():
+        (expected,) = predictor.step(now_ns)
+        out = outputs[body]
+        assert out.padded == expected.padded == (body == 'warming_up')
+        np.testing.assert_allclose(out.forecast_m, expected.forecast_m, atol=1e-5)
+        np.testing.assert_allclose(out.features['bottleneck'], expected.features['bottleneck'],
+                                   atol=1e-5)
+        np.testing.assert_array_equal(out.observed_m, expected.observed_m)
+
+
 def test_root_is_extrapolated_at_constant_velocity(loaded):
     stamps = _grid_ns(100)
     window = _motion((stamps - T0_NS) / 1e9, seed=4)  # root moves at (0.8, 0.1, 0) m/s

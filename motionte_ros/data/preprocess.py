@@ -86,11 +86,27 @@ def interpolate_at(times_s: np.ndarray, positions: np.ndarray,
                          f'outside the samples [{times_s[0]}, {times_s[-1]}] s')
     if times_s.size == 1:
         return np.repeat(positions[:1], query_times_s.size, axis=0).astype(np.float64)
+    left, right, weight = interpolation_weights(times_s, query_times_s)
+    weight = weight.reshape((-1,) + (1,) * (positions.ndim - 1))
+    return (1.0 - weight) * positions[left] + weight * positions[right]
+
+
+def interpolation_weights(times_s: np.ndarray, query_times_s: np.ndarray
+                          ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return (left, right, weight), each (Q,): query q is (1 - w) x[left] + w x[right].
+
+    The unchecked core of interpolate_at, for callers whose times are already
+    known to be strictly increasing (the predictor's ring buffers): queries
+    outside the samples are clamped to the nearest end.
+    """
+    if times_s.size == 1:
+        zeros = np.zeros(query_times_s.shape, dtype=np.intp)
+        return zeros, zeros, np.zeros(query_times_s.shape)
     right = np.clip(np.searchsorted(times_s, query_times_s, side='right'), 1, times_s.size - 1)
     left = right - 1
     weight = (query_times_s - times_s[left]) / (times_s[right] - times_s[left])
-    weight = np.clip(weight, 0.0, 1.0).reshape((-1,) + (1,) * (positions.ndim - 1))
-    return (1.0 - weight) * positions[left] + weight * positions[right]
+    return left, right, np.clip(weight, 0.0, 1.0)
 
 
 def remove_root(positions_m: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:

@@ -25,7 +25,11 @@ Named options beyond the paper (all off by default): `residual` adds the
 last observed pose to the decoder's output, so the network predicts
 offsets; `residual_gate` learns the weight of that pose in each output
 number (T_out x J x 3, from 1), so far horizons can fall back towards the
-trial's mean pose (0 in normalised coordinates); `relative_input` feeds
+trial's mean pose (0 in normalised coordinates); `output_dct_coefficients`
+K > 0 makes the output layer predict the K lowest DCT coefficients over time
+of each output coordinate (motionte_ros.dct), expanded to T_out frames by the
+inverse DCT: the forecast is smooth and the output layer, most of the
+weights, is K / T_out its size; `relative_input` feeds
 the encoder the window minus its last pose; `input_scale` sets network
 units per metre; `activation` 'tanh' replaces the paper's sigmoid; `init`
 'xavier' replaces the sparse Gaussian one.
@@ -41,7 +45,7 @@ At inference dropout is off; Monte-Carlo dropout
 import math
 from typing import Dict, Tuple
 
-from motionte_ros import skeleton
+from motionte_ros import dct, skeleton
 import torch
 from torch import nn
 
@@ -117,7 +121,7 @@ class TemporalEncoder(nn.Module):
                  upper_units: int, residual: bool, input_dropout: float,
                  num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
                  activation: str = 'sigmoid', relative_input: bool = False,
-                 residual_gate: bool = False):
+                 residual_gate: bool = False, output_dct_coefficients: int = 0):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
@@ -134,7 +138,16 @@ class TemporalEncoder(nn.Module):
         self.act = ACTIVATIONS[activation]  # every hidden layer but the bottleneck
         self.relative_input = relative_input
         self.upper = nn.Linear(bottleneck_units, upper_units)
-        self.output = nn.Linear(upper_units, output_frames * num_joints * 3)
+        # Numbers over time per output coordinate: frames, or the lowest DCT coefficients.
+        assert 0 <= output_dct_coefficients <= output_frames, \
+            f'output_dct_coefficients must lie in 0..{output_frames}, ' \
+            f'got {output_dct_coefficients}'
+        self.output_steps = output_dct_coefficients or output_frames
+        self.output = nn.Linear(upper_units, self.output_steps * num_joints * 3)
+        # (T_out, K) inverse DCT of the lowest K coefficients; None = frames directly.
+        self.register_buffer('output_basis', dct.dct_matrix(output_frames).T[
+            :, :output_dct_coefficients].contiguous() if output_dct_coefficients else None,
+            persistent=False)
         # Weight of the last observed pose in each output number, learnt from 1.
         assert residual or not residual_gate, 'residual_gate needs residual'
         self.residual_gate = (nn.Parameter(torch.ones(output_frames, num_joints, 3))
@@ -176,9 +189,11 @@ class TemporalEncoder(nn.Module):
         x_in = drop_joints(x_in, self.input_dropout) if active else x_in
         feats = self.encode(x_in * self.input_scale)
         feats['upper'] = self.act(self.upper(feats['bottleneck']))
-        out = self.output(feats['upper']).view(
-            x.shape[0], self.output_frames, self.num_joints, 3)  # (B, T_out, J, 3)
-        out = out * (1.0 / self.input_scale)
+        out = self.output(feats['upper']).view(x.shape[0], self.output_steps, -1)
+        if self.output_basis is not None:
+            out = torch.matmul(self.output_basis, out)  # (B, T_out, J * 3) from coefficients
+        out = out.view(x.shape[0], self.output_frames, self.num_joints, 3) * (
+            1.0 / self.input_scale)  # (B, T_out, J, 3)
         if self.residual_gate is not None:
             out = out + self.residual_gate * last
         elif self.residual:

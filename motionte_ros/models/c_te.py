@@ -42,6 +42,7 @@ class CTEConfig:
     upper_units: int = 300               # last hidden layer before the output (sigmoid)
     residual: bool = False               # True: predict offsets from the last input frame
     residual_gate: bool = False          # with residual: learn each output's weight on it
+    output_dct_coefficients: int = 0     # > 0: output the K lowest DCT coefficients over time
     input_dropout: float = 0.3           # dropout on the input (trainer schedules it)
     init: str = 'sparse_gaussian'        # 'sparse_gaussian' (paper) or 'xavier'
     input_scale: float = 1.0             # network units per metre, of inputs and outputs
@@ -56,7 +57,8 @@ class CTE(TemporalEncoder):
         super().__init__(config.input_frames, config.output_frames, config.bottleneck_units,
                          config.upper_units, config.residual, config.input_dropout,
                          input_scale=config.input_scale, activation=config.activation,
-                         relative_input=config.relative_input, residual_gate=config.residual_gate)
+                         relative_input=config.relative_input, residual_gate=config.residual_gate,
+                         output_dct_coefficients=config.output_dct_coefficients)
         assert all(0 < w <= config.input_frames for w in config.filter_widths), \
             f'filter widths {config.filter_widths} must lie in 1..{config.input_frames}'
         self.config = config

@@ -55,6 +55,7 @@ class HTEConfig:
     upper_units: int = 300               # last hidden layer before the output (sigmoid)
     residual: bool = False               # True: predict offsets from the last input frame
     residual_gate: bool = False          # with residual: learn each output's weight on it
+    output_dct_coefficients: int = 0     # > 0: output the K lowest DCT coefficients over time
     input_dropout: float = 0.3           # dropout on the input (trainer schedules it)
     init: str = 'sparse_gaussian'        # 'sparse_gaussian' (paper) or 'xavier'
     input_scale: float = 1.0             # network units per metre, of inputs and outputs
@@ -88,7 +89,8 @@ class HTE(TemporalEncoder):
         super().__init__(config.input_frames, config.output_frames, config.bottleneck_units,
                          config.upper_units, config.residual, config.input_dropout,
                          config.num_joints, config.input_scale, config.activation,
-                         config.relative_input, residual_gate=config.residual_gate)
+                         config.relative_input, residual_gate=config.residual_gate,
+                         output_dct_coefficients=config.output_dct_coefficients)
         assert sorted(_LIMB_ORDER) == sorted(skeleton.LIMB_NAMES), \
             f'H-TE expects limbs {_LIMB_ORDER}, skeleton has {skeleton.LIMB_NAMES}'
         self.config = config

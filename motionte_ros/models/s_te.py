@@ -33,6 +33,7 @@ class STEConfig:
     upper_units: int = 300               # last hidden layer before the output (sigmoid)
     residual: bool = False               # True: predict offsets from the last input frame
     residual_gate: bool = False          # with residual: learn each output's weight on it
+    output_dct_coefficients: int = 0     # > 0: output the K lowest DCT coefficients over time
     input_dropout: float = 0.3           # dropout on the input (trainer schedules it)
     init: str = 'sparse_gaussian'        # 'sparse_gaussian' (paper) or 'xavier'
     input_scale: float = 1.0             # network units per metre, of inputs and outputs
@@ -47,7 +48,8 @@ class STE(TemporalEncoder):
         super().__init__(config.input_frames, config.output_frames, config.bottleneck_units,
                          config.upper_units, config.residual, config.input_dropout,
                          input_scale=config.input_scale, activation=config.activation,
-                         relative_input=config.relative_input, residual_gate=config.residual_gate)
+                         relative_input=config.relative_input, residual_gate=config.residual_gate,
+                         output_dct_coefficients=config.output_dct_coefficients)
         assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)

@@ -35,7 +35,8 @@ from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
-from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig, RESET_REASONS
+from motionte_ros.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
+                                    RESET_REASONS)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np
@@ -48,7 +49,7 @@ from visualization_msgs.msg import MarkerArray
 INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
 QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
-MAX_DRAIN = 64       # input messages handled in one callback (one batched inference)
+MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
 
 # name -> (default, description, changeable while running)
 PARAMETERS = {
@@ -199,6 +200,7 @@ class PredictorNode(Node):
         self._arrival_ns: Dict[str, int] = {}     # body -> monotonic arrival of its newest frame
         self._marker_ns: Dict[str, int] = {}      # body -> monotonic time of its last markers
         self._markers_of: Dict[str, Tuple[str, int]] = {}  # body -> (frame_id, marker count)
+        self._markers_due: Dict[str, BodyOutput] = {}  # body -> newest output not yet drawn
         self._latency_ms = deque(maxlen=1000)
         self._inference_ms = deque(maxlen=1000)
         self._warned_ns: Dict[str, int] = {}
@@ -234,26 +236,37 @@ class PredictorNode(Node):
     # ------------------------------------------------------------- input
 
     def _on_input(self, msg):
-        arrival_ns = time.perf_counter_ns()
-        touched = []
-        for queued in self._drain(msg):
-            for frame in self._to_frames(queued):
-                if self._ingest(frame, arrival_ns):
-                    touched.append(frame.body_id)
-        if touched and self._params['infer_on_input']:
-            self._publish(self.predictor.step(self._now_ns(), touched))
-
-    def _drain(self, first):
         """
-        Return `first` and the input messages queued behind it (at most MAX_DRAIN).
+        Ingest `msg` and every input message queued behind it; forecast the bodies due.
 
         Frames of several bodies that arrive together (a tracker publishes all
-        bodies of a camera frame at once) then share one batched forward pass;
-        the messages are taken as rclpy's executor takes them.
+        bodies of a camera frame at once) share one batched forward pass.  When
+        more messages arrived during that pass they are forecast next, and the
+        features, actions and markers of all of them follow the last forecast.
         """
-        msgs = [first]
+        published = []
+        msgs = [msg] + self._take_queued(MAX_DRAIN - 1)
+        taken = len(msgs)
+        while msgs:
+            arrival_ns = time.perf_counter_ns()
+            touched = []
+            for queued in msgs:
+                for frame in self._to_frames(queued):
+                    if self._ingest(frame, arrival_ns):
+                        touched.append(frame.body_id)
+            if touched and self._params['infer_on_input']:
+                outputs = self.predictor.step(self._now_ns(), touched)
+                self._publish_forecasts(outputs)
+                published.extend(outputs)
+            msgs = self._take_queued(MAX_DRAIN - taken)
+            taken += len(msgs)
+        self._publish_side_outputs(published)
+
+    def _take_queued(self, limit: int) -> list:
+        """Return up to `limit` input messages already queued, taken as rclpy's executor does."""
+        msgs = []
         handle = self._input_sub.handle
-        while len(msgs) < MAX_DRAIN:
+        while len(msgs) < limit:
             with handle:
                 taken = handle.take_message(self._input_sub.msg_type, False)
             if taken is None:
@@ -289,13 +302,21 @@ class PredictorNode(Node):
 
     def _on_timer(self):
         if not self._params['infer_on_input']:
-            self._publish(self.predictor.step(self._now_ns()))
+            outputs = self.predictor.step(self._now_ns())
+            self._publish_forecasts(outputs)
+            self._publish_side_outputs(outputs)
+        # Markers are drawn here, off the input path: 3 ms for ten bodies would
+        # otherwise delay the forecasts of the next bodies in the input queue.
+        due, self._markers_due = self._markers_due, {}
+        for out in due.values():
+            self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
             self._delete_markers(body_id, self._now_ns())
 
-    def _publish(self, outputs):
+    def _publish_forecasts(self, outputs):
+        """Publish the forecasts: the latency-critical output, before anything else."""
         if not outputs:
             return
         self._inference_ms.append(self.predictor.last_inference_s * 1e3)
@@ -309,7 +330,10 @@ class PredictorNode(Node):
             arrival = self._arrival_ns.get(out.body_id)
             if arrival is not None:
                 self._latency_ms.append((time.perf_counter_ns() - arrival) / 1e6)
-        for out in outputs:  # every forecast first: they are the latency-critical output
+
+    def _publish_side_outputs(self, outputs):
+        """Publish features and actions; leave markers to the timer (not latency-critical)."""
+        for out in outputs:
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
@@ -317,8 +341,7 @@ class PredictorNode(Node):
                 self._action_pub.publish(conv.action_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, self.predictor.class_names,
                     out.action_probabilities))
-        for out in outputs:  # after every forecast: markers are not latency-critical
-            self._publish_markers(out)
+            self._markers_due[out.body_id] = out
 
     def _publish_markers(self, out):
         rate = self._params['markers_rate_hz']
@@ -354,6 +377,7 @@ class PredictorNode(Node):
             'bodies_tracked': len(self.predictor.body_ids()),
             'frames_accepted': counts.get('accepted', 0),
             'forecasts': counts.get('forecasts', 0),
+            'batches': counts.get('batches', 0),  # forward passes: forecasts / batches per pass
             'inference_ms_p50': percentile(self._inference_ms, 50),
             'inference_ms_p99': percentile(self._inference_ms, 99),
             'input_to_publish_ms_p50': percentile(self._latency_ms, 50),

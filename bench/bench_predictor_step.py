@@ -1,0 +1,91 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Time of one `Predictor.step` for 1 and 10 bodies, without ROS: resampling, model, outputs.
+
+    python bench/bench_predictor_step.py [--model PATH] --json out/bench_predictor_step.json
+
+Every body gets one new frame at 30 Hz before each step, as from a tracker;
+the step's caches stay warm (a tight loop), so this is the pure core's own
+cost, not the node's latency (bench/bench_latency.py).  Classification and
+bottleneck features are on, as in the node's defaults; one torch thread.
+"""
+
+import argparse
+import statistics
+import sys
+import time
+
+from motionte_ros import checkpoint, cpu, paths, skeleton
+from motionte_ros.config import write_json
+from motionte_ros.predictor import Predictor, PredictorConfig
+import numpy as np
+
+NS_PER_FRAME = 33_333_333  # 30 Hz
+
+
+def time_steps(loaded, bodies: int, steps: int) -> dict:
+    """Return the median and p90 ms of `steps` steps of `bodies` bodies after a full window."""
+    predictor = Predictor(loaded, PredictorConfig(classify=loaded.classifier is not None,
+                                                  feature_layers=('bottleneck',)))
+    rng = np.random.default_rng(0)
+    poses = skeleton.rest_pose_m() + rng.normal(scale=0.02, size=(bodies, 24, 3))
+    stamp_ns = 1_700_000_000_000_000_000
+    times_s, inference_s = [], []
+    for i in range(60 + steps):  # 2 s of warm-up fills every window
+        stamp_ns += NS_PER_FRAME
+        for b in range(bodies):
+            pose = poses[b] + 0.05 * np.sin(0.2 * i + b)
+            predictor.add_frame(str(b), stamp_ns, 'world', skeleton.JOINT_NAMES, pose,
+                                now_ns=stamp_ns)
+        start = time.perf_counter()
+        outputs = predictor.step(stamp_ns)
+        if i >= 60:
+            assert len(outputs) == bodies
+            times_s.append(time.perf_counter() - start)
+            inference_s.append(predictor.last_inference_s)
+    ordered = sorted(times_s)
+    return {'bodies': bodies, 'steps': steps,
+            'step_ms_median': 1e3 * statistics.median(times_s),
+            'step_ms_p90': 1e3 * ordered[int(0.9 * len(ordered))],
+            'inference_ms_median': 1e3 * statistics.median(inference_s)}
+
+
+def main(argv=None) -> int:
+    """Time the steps, print a table and optionally write JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--model', default='', help='checkpoint (default: the shipped one)')
+    parser.add_argument('--steps', type=int, default=300, help='timed steps per case')
+    parser.add_argument('--json', help='write the results here')
+    args = parser.parse_args(argv)
+    cpu.use_cpu(1)
+    path = args.model or paths.shipped_model()
+    if not path:
+        print('no shipped model: pass --model PATH', file=sys.stderr)
+        return 1
+    loaded = checkpoint.load(path)
+    rows = [time_steps(loaded, bodies, args.steps) for bodies in (1, 10)]
+    print(f'model: {path}, 1 torch thread, warm caches')
+    print(f"{'bodies':>6} {'step ms':>8} {'p90 ms':>7} {'of it inference ms':>19}")
+    for r in rows:
+        print(f"{r['bodies']:6d} {r['step_ms_median']:8.3f} {r['step_ms_p90']:7.3f} "
+              f"{r['inference_ms_median']:19.3f}")
+    if args.json:
+        write_json(args.json, {'model': str(path), 'results': rows})
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
