@@ -157,6 +157,8 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
         'node_inference_p50_ms': inference_p50,
         'node_input_to_publish_p50_ms': float(diagnostics.get('input_to_publish_ms_p50',
                                                               'nan')),
+        'node_input_to_publish_p99_ms': float(diagnostics.get('input_to_publish_ms_p99',
+                                                              'nan')),
         'inference_share_of_p50': inference_p50 / p50 if lat.size else float('nan'),
         'node_forecasts_per_batch': (
             float(diagnostics['forecasts']) / float(diagnostics['batches'])

@@ -446,8 +446,9 @@ class Predictor:
             future_roots = root[:, None] + self._future_k[:, None] * velocity[:, None]
         else:
             future_roots = np.broadcast_to(root[:, None], (len(due), self.output_frames, 3))
-        # (B, K, 24, 3) metres in each body's frame
-        positions = (forecast + mean_m[:, None] + future_roots[:, :, None]).astype(np.float32)
+        # (B, K, 24, 3) metres in each body's frame, in float32 like the message
+        positions = forecast + mean_m[:, None].astype(np.float32)
+        positions += future_roots[:, :, None].astype(np.float32)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
@@ -465,7 +466,7 @@ class Predictor:
 
     @torch.inference_mode()
     def _infer(self, x: torch.Tensor):
-        """Run the model on (B, T, 24, 3): (forecast (B, K, 24, 3) float64, feats, spread)."""
+        """Run the model on (B, T, 24, 3): (forecast (B, K, 24, 3) float32, feats, spread)."""
         feats = {}
         if self.config.feature_layers or self.config.classify:
             out, feats = self.model.forward_with_features(x, dropout=False)
@@ -478,7 +479,7 @@ class Predictor:
             # Isotropic per-axis std whose summed variance is the spread's square.
             per_axis = (spread_m / math.sqrt(3.0)).unsqueeze(-1).expand(*spread_m.shape, 3)
             spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)
-        return out.double().numpy(), feats, spread
+        return out.numpy(), feats, spread
 
     def counters(self) -> Dict[str, int]:
         """Return a copy of the counters: accepted, drop/<reason>, reset_<reason>, forecasts."""
