@@ -215,9 +215,11 @@ def main(argv=None) -> int:
 
 def _median_over_runs(results) -> dict:
     """Per mode and scenario: the median p50 and p99 over the runs, and the p99 range."""
+    grouped = {}
+    for r in results:
+        grouped.setdefault(f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz', []).append(r)
     summary = {}
-    for key in dict.fromkeys(f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz' for r in results):
-        runs = [r for r in results if f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz' == key]
+    for key, runs in grouped.items():
         p99 = [r['p99_ms'] for r in runs]
         summary[key] = {'p50_ms': float(np.median([r['p50_ms'] for r in runs])),
                         'p99_ms': float(np.median(p99)), 'p99_ms_min': float(min(p99)),

@@ -26,13 +26,13 @@ last observed pose to the decoder's output, so the network predicts
 offsets; `residual_gate` learns the weight of that pose in each output
 number (T_out x J x 3, from 1), so far horizons can fall back towards the
 trial's mean pose (0 in normalised coordinates); `output_dct_coefficients`
-K > 0 makes the output layer predict the K lowest DCT coefficients over time
-of each output coordinate (motionte_ros.dct), expanded to T_out frames by the
-inverse DCT: the forecast is smooth and the output layer, most of the
-weights, is K / T_out its size; `relative_input` feeds
-the encoder the window minus its last pose; `input_scale` sets network
-units per metre; `activation` 'tanh' replaces the paper's sigmoid; `init`
-'xavier' replaces the sparse Gaussian one.
+K > 0 makes the output layer predict the K lowest DCT coefficients over
+time of each output coordinate (motionte_ros.dct), expanded to T_out frames
+by the inverse DCT: the forecast is smooth and the output layer, most of
+the weights, is K / T_out its size; `relative_input` feeds the encoder the
+window minus its last pose; `input_scale` sets network units per metre;
+`activation` 'tanh' replaces the paper's sigmoid; `init` 'xavier' replaces
+the sparse Gaussian one.
 
 Input dropout: the paper trains with "increasing input dropout".  We read it
 as one dropout probability on the input coordinates that the trainer raises
