@@ -20,7 +20,9 @@ The error is MPJPE in millimetres (metrics.py) at 80, 160, 320, 400, 560 and
 dataset's 60 Hz on the standard body: at most `windows_per_action` windows
 of each action, drawn with `seed`.  Errors are reported per action and
 averaged over actions (each action weighs the same).  The zero-velocity and
-constant-velocity baselines are always scored beside the models.
+constant-velocity baselines are always scored beside the models.  A model
+that observes fewer frames than the windows hold sees their last frames
+(`LastFrames`), so every model is scored on the same predicted frames.
 """
 
 import argparse
@@ -109,6 +111,29 @@ def load_test_windows(config: EvalConfig, progress: bool = False):
     return ds.windows(config.split), float(data_config.fps), ds.fingerprint
 
 
+class LastFrames(torch.nn.Module):
+    """A model that observes fewer frames, scored on the last of longer windows."""
+
+    def __init__(self, model: torch.nn.Module, input_frames: int):
+        """Wrap `model`, which observes `input_frames` frames."""
+        super().__init__()
+        self.model, self.input_frames = model, input_frames
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Forecast from the last input_frames frames of x (B, T_in, J, 3)."""
+        return self.model(x[:, -self.input_frames:])
+
+
+def for_windows(model: torch.nn.Module, window_frames: int) -> torch.nn.Module:
+    """Return `model`, wrapped in LastFrames if it observes fewer than `window_frames`."""
+    if model.input_frames > window_frames:
+        raise ValueError(f'the model observes {model.input_frames} frames, the windows '
+                         f'hold {window_frames}')
+    if model.input_frames == window_frames:
+        return model
+    return LastFrames(model, model.input_frames)
+
+
 def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=None,
         fps: Optional[float] = None, progress: bool = False) -> Dict[str, Any]:
     """Score checkpoints and the baselines on seeded test windows; return the results."""
@@ -124,20 +149,20 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
         models[name] = registry.build(name, {'input_frames': input_frames,
                                              'output_frames': output_frames})
     for ckpt in loaded:
-        if abs(ckpt.fps - fps) > 1e-6 or (ckpt.input_frames, ckpt.output_frames) != (
-                input_frames, output_frames):
+        if abs(ckpt.fps - fps) > 1e-6 or ckpt.output_frames != output_frames or not (
+                0 < ckpt.input_frames <= input_frames):
             raise ValueError(f'{ckpt.path}: model is {ckpt.input_frames}->'
                              f'{ckpt.output_frames} frames at {ckpt.fps} Hz, the test windows '
                              f'{input_frames}->{output_frames} at {fps} Hz')
-        label = _unique_label(models, ckpt)
-        models[label] = ckpt.model
+        models[_unique_label(models, ckpt)] = for_windows(ckpt.model, input_frames)
+    checkpoint_labels = list(models)[len(registry.BASELINES):]  # in checkpoint order
     indices = select_windows(windows.labels, config.windows_per_action, config.seed)
     assert len(indices) > 0, 'no test windows to score'
     results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size)
     counts = Counter(action_name(int(k)) for k in np.asarray(windows.labels)[indices])
     return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint,
             'windows': int(len(indices)), 'windows_per_action': dict(sorted(counts.items())),
-            'checkpoints': {_label_of(models, c): str(c.path) for c in loaded},
+            'checkpoints': dict(zip(checkpoint_labels, (str(c.path) for c in loaded))),
             'models': results}
 
 
@@ -146,10 +171,6 @@ def _unique_label(models, ckpt) -> str:
     while label in models:
         label += "'"
     return label
-
-
-def _label_of(models, ckpt) -> str:
-    return next(name for name, m in models.items() if m is ckpt.model)
 
 
 def _at(values: Dict, horizon) -> float:

@@ -427,17 +427,24 @@ def _save(output, model, fps, config, info, history, best_val, classifier, extra
 
 
 def main(argv=None) -> int:
-    """Run `motionte train --config C.yaml [--resume] [--json PATH]`."""
+    """Run `motionte train --config C.yaml [--resume] [--json PATH] [--input-frames N]`."""
     parser = argparse.ArgumentParser(prog='motionte train', description=__doc__.split('\n')[1])
     parser.add_argument('--config', required=True, help='training YAML (config/train_*.yaml)')
     parser.add_argument('--resume', action='store_true', help='continue from <output>.state.pt')
     parser.add_argument('--json', help='write the history and metrics to this JSON file')
     parser.add_argument('--output', help='override the checkpoint path of the config')
+    parser.add_argument('--input-frames', type=int,
+                        help="override the frames observed (the model's and the data's)")
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     args = parser.parse_args(argv)
     config = load_yaml(TrainConfig, args.config)
     if args.output:
         config = from_dict(TrainConfig, {**to_dict(config), 'output': args.output})
+    if args.input_frames:
+        frames = {'input_frames': args.input_frames}
+        config = from_dict(TrainConfig, {**to_dict(config),
+                                         'data': {**config.data, **frames},
+                                         'model_config': {**config.model_config, **frames}})
     result = run(config, resume=args.resume, progress=not args.quiet)
     rank = dist.get_rank() if dist.is_initialized() else 0
     if rank == 0:

@@ -97,3 +97,26 @@ def test_evaluation_on_synthetic_windows(tiny, tmp_path):
 def test_mismatched_frame_rate_is_refused(tiny):
     with pytest.raises(ValueError, match='at 60.0 Hz, the test windows'):
         evaluate.run([tiny], windows=synthetic_windows(8), fps=50.0)
+
+
+def test_a_model_observing_fewer_frames_sees_the_last_frames_of_each_window(tmp_path):
+    from motionte_ros import checkpoint
+    from motionte_ros.models import registry
+    torch.manual_seed(0)
+    short = registry.build('s_te', {'input_frames': 40, 'output_frames': 100})
+    path = checkpoint.save(tmp_path / 'short.pt', short, fps=60.0)
+    windows = synthetic_windows(30, seed=2)
+    results = evaluate.run([path], evaluate.EvalConfig(windows_per_action=0), windows=windows,
+                           fps=60.0)
+    x, y = windows.gather(np.arange(30))
+    with torch.no_grad():
+        pred = short.eval()(torch.from_numpy(np.ascontiguousarray(x[:, -40:])))
+    labels = windows.labels
+    expected = np.mean([metrics.mpjpe_at_horizons_mm(pred[labels == k], y[labels == k], 60,
+                                                     (1000,))[1000] for k in range(3)])
+    assert results['models']['short']['average'][1000] == pytest.approx(expected, rel=1e-5)
+    assert results['checkpoints'] == {'short': str(path)}
+    longer = registry.build('s_te', {'input_frames': 120, 'output_frames': 100})
+    with pytest.raises(ValueError, match='120->100 frames'):
+        evaluate.run([checkpoint.save(tmp_path / 'long.pt', longer, fps=60.0)],
+                     windows=windows, fps=60.0)

@@ -296,6 +296,38 @@ def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_
     assert 'calibrated' in calibration.format_table(result)
 
 
+def test_a_model_observing_fewer_frames_runs_every_experiment_on_the_last_frames(
+        windows, tmp_path):
+    # The shipped model observes 10 frames; the experiments' windows hold 100.
+    from motionte_ros.config import from_dict
+    from motionte_ros.models.testing import tiny_train_config
+    from motionte_ros import train
+    config = tiny_train_config(tmp_path / 'short.pt', synthetic_windows=128, epochs=1,
+                               classifier_epochs=0)
+    config['model_config'] = {**config['model_config'], 'input_frames': 10}
+    short = train.run(from_dict(train.TrainConfig, config), progress=False).checkpoint_path
+    model = checkpoint.load(short).model
+    last = evaluate.for_windows(model, 100)
+    x = torch.from_numpy(windows.inputs[:4])
+    with torch.no_grad():
+        torch.testing.assert_close(last(x), model(x[:, -10:]))
+    reference = evaluate.score({'m': last}, windows, np.arange(len(windows)), FPS)
+    limbs = missing_limbs.run([short], missing_limbs.LimbsConfig(
+        limbs=('left_leg',), windows_per_action=0, num_threads=1), windows=windows, fps=FPS)
+    assert limbs['models']['short']['intact']['average'] == pytest.approx(
+        reference['m']['average'])
+    tuned = finetune.run(short, finetune.FinetuneConfig(
+        epochs=1, batch_size=16, windows_per_action=0, num_threads=1),
+        train_windows=windows, test_windows=windows, fps=FPS)
+    assert tuned['average']['before'] == pytest.approx(reference['m']['average'])
+    features = classification.layer_features(model, windows.inputs[:4], ('bottleneck',))
+    with torch.no_grad():
+        expected = model.features(x[:, -10:])['bottleneck'].numpy()
+    np.testing.assert_allclose(features['bottleneck'], expected, rtol=1e-5, atol=1e-6)
+    z = calibration.normalised_errors(model, windows, np.arange(8), 4)
+    assert z.shape == (8, 100, 23, 3) and np.isfinite(z).all()
+
+
 # ---------------------------------------------------------------- pictures
 
 

@@ -99,3 +99,8 @@ def test_main_writes_json_and_table(tmp_path, capsys):
     assert 'best validation MPJPE' in out
     data = json.loads((tmp_path / 'r.json').read_text())
     assert len(data['history']) == 2 and data['checkpoint'].endswith('m.pt')
+    # The same recipe observing 10 frames: the model and its training windows.
+    assert train.main(['--config', str(cfg), '--input-frames', '10', '--output',
+                       str(tmp_path / 'short.pt'), '--quiet']) == 0
+    short = checkpoint.load(tmp_path / 'short.pt')
+    assert short.input_frames == 10 and short.model.input_frames == 10

@@ -65,7 +65,8 @@ def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
     Return |truth - forecast| / sigma (N, T_out, J-1, 3) for the scored joints.
 
     The forecast is the deterministic prediction, sigma the per-axis std
-    spread / sqrt(3) of `num_samples` dropout passes.
+    spread / sqrt(3) of `num_samples` dropout passes; the model sees the last
+    of the windows' frames if it observes fewer.
     """
     torch.manual_seed(seed)
     model.eval()
@@ -73,8 +74,8 @@ def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
     out = []
     for i in range(0, len(indices), batch_size):
         x, y = windows.gather(indices[i:i + batch_size])
-        x, y = torch.from_numpy(np.ascontiguousarray(x)), torch.from_numpy(
-            np.ascontiguousarray(y))
+        x = torch.from_numpy(np.ascontiguousarray(x[:, -model.input_frames:]))
+        y = torch.from_numpy(np.ascontiguousarray(y))
         forecast = model(x)
         _, spread_m = mc_dropout_predict(model, x, num_samples)  # (B, T, J)
         sigma_m = (spread_m / math.sqrt(3.0)).clamp_min(1e-9).unsqueeze(-1)  # (B, T, J, 1)

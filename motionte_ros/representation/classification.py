@@ -49,6 +49,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+RAW_WINDOW_FRAMES = 100  # the raw-window baseline: the paper's 1.67 s at 60 Hz
+
 
 @dataclass(frozen=True)
 class ClassifyConfig:
@@ -78,8 +80,13 @@ class ClassifyConfig:
 @torch.no_grad()
 def layer_features(model, windows: np.ndarray, layers: Sequence[str],
                    batch_size: int = 500) -> Dict[str, np.ndarray]:
-    """Return the named layers of a temporal encoder, each (N, D), for windows (N, T, J, 3)."""
+    """
+    Return the named layers of a temporal encoder, each (N, D), for windows (N, T, J, 3).
+
+    A model that observes fewer than T frames sees the last ones.
+    """
     model.eval()
+    windows = windows[:, -model.input_frames:]
     parts: Dict[str, list] = {name: [] for name in layers}
     for i in range(0, len(windows), batch_size):
         feats = model.features(torch.from_numpy(np.ascontiguousarray(windows[i:i + batch_size])))
@@ -208,11 +215,13 @@ def run(checkpoint_paths: Sequence, config: ClassifyConfig = ClassifyConfig(),
     if recordings is None:
         recordings, copies, fps = corpus.load_corpus(config.data, config.include_expmap)
     assert fps is not None, 'pass the fps of the recordings'
-    input_frames = loaded[0].input_frames if loaded else 100
+    # The windows hold the most frames any model observes (the raw window: 100);
+    # a model that observes fewer sees their last frames.
+    input_frames = max([c.input_frames for c in loaded] + [RAW_WINDOW_FRAMES])
     for c in loaded:
-        if c.input_frames != input_frames or abs(c.fps - fps) > 1e-6:
-            raise ValueError(f'{c.path}: {c.input_frames} frames at {c.fps} Hz; expected '
-                             f'{input_frames} frames at {fps} Hz')
+        if abs(c.fps - fps) > 1e-6:
+            raise ValueError(f'{c.path}: a model at {c.fps} Hz; the recordings are at '
+                             f'{fps} Hz')
     train_idx, test_idx = corpus.split_recordings(recordings, config.heldout_fraction,
                                                   config.seed)
     x_tr, y_tr, _ = corpus.step_windows(recordings, train_idx, input_frames,

@@ -79,7 +79,11 @@ def drop_limbs(x: torch.Tensor, p: float, generator: torch.Generator) -> torch.T
 
 
 def finetune_model(model, windows, indices: np.ndarray, config: FinetuneConfig):
-    """Train `model` in place on the windows at `indices`; return the per-epoch losses."""
+    """
+    Train `model` in place on the windows at `indices`; return the per-epoch losses.
+
+    A model that observes fewer frames than the windows hold sees their last ones.
+    """
     torch.manual_seed(config.seed)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     gen = torch.Generator().manual_seed(config.seed)
@@ -91,7 +95,8 @@ def finetune_model(model, windows, indices: np.ndarray, config: FinetuneConfig):
         total = 0.0
         for s in range(steps):
             x, y = windows.gather(perm[s * config.batch_size:(s + 1) * config.batch_size])
-            x, y = torch.from_numpy(x), torch.from_numpy(y)  # (b, T, J, 3)
+            x = torch.from_numpy(x[:, -model.input_frames:])  # (b, T_in, J, 3)
+            y = torch.from_numpy(y)
             pred = model(drop_limbs(x, config.limb_dropout, gen))
             loss = prediction_loss(pred, y, x[:, -1:], config.velocity_loss_weight)
             optimizer.zero_grad(set_to_none=True)
@@ -137,7 +142,9 @@ def run(checkpoint_path, config: FinetuneConfig = FinetuneConfig(), output=None,
     tuned, history = finetune_model(copy.deepcopy(ckpt.model), train_windows, idx, config)
     zero = registry.build('zero_velocity', {'input_frames': test_windows.input_frames,
                                             'output_frames': test_windows.output_frames})
-    scored = evaluate.score({'before': ckpt.model, 'after': tuned, 'zero_velocity': zero},
+    fitted = (lambda model: evaluate.for_windows(model, test_windows.input_frames))
+    scored = evaluate.score({'before': fitted(ckpt.model), 'after': fitted(tuned),
+                             'zero_velocity': zero},
                             test_windows, test_idx, fps, config.horizons_ms)
     action = config.action
     result = {'config': to_dict(config), 'checkpoint': str(ckpt.path), 'fps': fps,

@@ -91,8 +91,9 @@ def run(checkpoint_paths: Sequence, config: LimbsConfig = LimbsConfig(), windows
     assert len(indices) > 0, 'no windows to score'
     out = {}
     for ckpt in loaded:
-        models = {INTACT: ckpt.model}
-        models.update({limb: WithoutLimb(ckpt.model, limb) for limb in config.limbs})
+        model = evaluate.for_windows(ckpt.model, windows.input_frames)
+        models = {INTACT: model}
+        models.update({limb: WithoutLimb(model, limb) for limb in config.limbs})
         scored = evaluate.score(models, windows, indices, fps, config.horizons_ms,
                                 config.batch_size)
         name = Path(ckpt.path).stem
