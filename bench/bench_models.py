@@ -21,8 +21,9 @@ For each model: the median latency of one window (B = 1, inference mode),
 the throughput of batched inference (windows/s) and of training steps
 (forward, backward and an SGD step with input dropout, windows/s).  Models
 have their default (paper) sizes: 100 -> 100 frames of 24 joints;
-`--output-dct-coefficients 20` times them with the DCT output head of the
-shipped model instead.
+`--output-dct-coefficients 20` times them with a DCT output head instead, and
+`--configs config/train_h_te_modern.yaml ...` times the models those training
+configs build (the shipped model's: 10 -> 100 frames, DCT head, gate).
 """
 
 import argparse
@@ -31,9 +32,9 @@ import sys
 import time
 
 from motionte_ros import cpu, skeleton
-from motionte_ros.config import write_json
+from motionte_ros.config import load_yaml, write_json
 from motionte_ros.models import registry
-from motionte_ros.train import prediction_loss
+from motionte_ros.train import prediction_loss, TrainConfig
 import torch
 
 TARGETS = {'single_ms': 0.3, 'batched_windows_per_s': 20000, 'train_windows_per_s': 5000}
@@ -72,7 +73,7 @@ def bench(name: str, batch: int, train_batch: int, repeats: int,
         opt.step()
     step()
     steps = _timed(step, max(3, repeats // 200))
-    return {'model': name, 'model_config': dict(model_config or {}),
+    return {'model': name, 'model_config': dict(model_config or {}), 'input_frames': frames,
             'parameters': sum(p.numel() for p in model.parameters()),
             'single_ms': 1000 * statistics.median(single),
             'single_p90_ms': 1000 * sorted(single)[int(0.9 * len(single))],
@@ -90,21 +91,28 @@ def main(argv=None) -> int:
     parser.add_argument('--models', nargs='+', default=list(registry.TEMPORAL_ENCODERS))
     parser.add_argument('--output-dct-coefficients', type=int, default=0,
                         help='DCT output head of K coefficients (0: output frames)')
+    parser.add_argument('--configs', nargs='+', default=[],
+                        help='time the models these training YAMLs build instead')
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(args.threads)
     overrides = ({'residual': True, 'output_dct_coefficients': args.output_dct_coefficients}
                  if args.output_dct_coefficients else {})
-    rows = [bench(m, args.batch, args.train_batch, args.repeats, overrides)
-            for m in args.models]
+    specs = [(m, overrides) for m in args.models]
+    if args.configs:
+        trains = [load_yaml(TrainConfig, path) for path in args.configs]
+        specs = [(t.model, dict(t.model_config)) for t in trains]
+    rows = [bench(m, args.batch, args.train_batch, args.repeats, config)
+            for m, config in specs]
     print(f'{args.threads} CPU threads ({torch.get_num_threads()} in use); targets: '
           f"H-TE single < {TARGETS['single_ms']} ms, batched >= "
           f"{TARGETS['batched_windows_per_s']}/s, training >= "
           f"{TARGETS['train_windows_per_s']}/s")
-    print(f"{'model':8} {'params':>10} {'1 window ms':>12} {'p90 ms':>8} "
+    print(f"{'model':8} {'frames in':>9} {'params':>10} {'1 window ms':>12} {'p90 ms':>8} "
           f"{'batched win/s':>14} {'train win/s':>12}")
     for r in rows:
-        print(f"{r['model']:8} {r['parameters']:10d} {r['single_ms']:12.3f} "
+        print(f"{r['model']:8} {r['input_frames']:9d} {r['parameters']:10d} "
+              f"{r['single_ms']:12.3f} "
               f"{r['single_p90_ms']:8.3f} {r['batched_windows_per_s']:14.0f} "
               f"{r['train_windows_per_s']:12.0f}")
     if args.json:

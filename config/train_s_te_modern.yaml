@@ -1,10 +1,12 @@
 # Train S-TE with the named 'modern' recipe: Glorot init, tanh units, a gated residual to the
 # last input frame, a DCT output head (the 20 lowest temporal frequencies), Adam with cosine
-# decay over batches of 100, a velocity term in the loss and yaw/mirror augmentation.
+# decay over batches of 100, a velocity term in the loss and yaw/mirror augmentation; it
+# observes the last 10 frames (0.17 s; the paper: 100), which validates best (docs/models.md).
 #   motionte train --config config/train_s_te_modern.yaml --json out/train_s_te_modern.json
 model: s_te
 recipe: modern
 model_config:
+  input_frames: 10        # observed frames (the paper: 100); data.input_frames the same
   init: xavier            # Glorot-uniform initialisation
   residual: true          # predict offsets from the last observed pose
   residual_gate: true     # learn the weight of the last pose in each output number (from 1)
@@ -14,7 +16,7 @@ model_config:
   activation: tanh        # zero-centred hidden units (sigmoid: the paper)
 data:
   fps: 60.0
-  input_frames: 100
+  input_frames: 10
   output_frames: 100
   stride_frames: 2        # five times as many training windows as the default 10
 epochs: 25

@@ -156,10 +156,11 @@ def test_shipped_model_describes_itself():
         pytest.skip(f'{path} is not there')
     loaded = checkpoint.load(path)
     assert loaded.model_name == 'h_te' and loaded.fps == 60.0
-    assert (loaded.input_frames, loaded.output_frames) == (100, 100)
+    # The modern recipe observes the last 10 frames (docs/models.md) and predicts 100.
+    assert (loaded.input_frames, loaded.output_frames) == (10, 100)
     assert loaded.classifier is not None and loaded.class_names == CLASS_NAMES
     assert path.stat().st_size < 20 * 1024 * 1024
-    x = torch.zeros(1, 100, skeleton.NUM_JOINTS, 3)
+    x = torch.zeros(1, 10, skeleton.NUM_JOINTS, 3)
     assert loaded.model(x).shape == (1, 100, skeleton.NUM_JOINTS, 3)
 
 
