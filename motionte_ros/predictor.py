@@ -144,7 +144,9 @@ class _Body:
     def __init__(self, capacity: int, frame_id: str):
         self.frame_id = frame_id
         self.times_ns = np.zeros(capacity, dtype=np.int64)
-        self.rows = np.zeros((capacity, _ROW))  # centred (72) | valid (24) | root (3)
+        # centred (72) | valid (24) | root (3), float32 like the model's input and the
+        # messages: within 8 um at the largest accepted coordinate (100 m)
+        self.rows = np.zeros((capacity, _ROW), dtype=np.float32)
         self.head = 0   # next slot to write
         self.count = 0
         self.mean_m = np.zeros((_J, 3))
@@ -255,10 +257,13 @@ class Predictor:
     # ---------------------------------------------------------------- input
 
     def _compiled(self, joint_names: tuple):
-        if not all(isinstance(n, str) for n in joint_names):
+        try:
+            entry = self._names.get(joint_names)  # only tuples of strings are ever cached
+        except TypeError:  # an unhashable name
             return 'unknown_joint_names'
-        entry = self._names.get(joint_names)
         if entry is None:
+            if not all(isinstance(n, str) for n in joint_names):
+                return 'unknown_joint_names'
             try:
                 entry = trackers.compile_mapping(self._mapping, joint_names)
             except trackers.MappingError as e:
@@ -386,6 +391,8 @@ class Predictor:
         """
         Return windows (B, T, 24, 3), mean poses (B, 24, 3), roots (B, T, 3) and padded (B,).
 
+        All but `padded` are float32, the model's and the messages' type.
+
         Each buffer is resampled at the model's rate ending at its newest frame
         (linear interpolation, clamped at its oldest frame: the 'pad' warm-up);
         the blend, validity and normalisation then run once for all bodies.
@@ -404,18 +411,18 @@ class Predictor:
             lefts[b], rights[b], weights[b] = left + offset, right + offset, weight
             rows.append(body_rows)
             offset += len(body_rows)
-        stacked = np.concatenate(rows)  # (sum n, 99)
-        w = weights[..., None]
-        window = (1.0 - w) * stacked[lefts] + w * stacked[rights]  # (B, T, 99)
+        stacked = np.concatenate(rows)  # (sum n, 99) float32
+        left_rows, right_rows = stacked[lefts], stacked[rights]  # (B, T, 99)
+        window = left_rows + weights[..., None].astype(np.float32) * (right_rows - left_rows)
         centred = window[..., :3 * _J].reshape(len(bodies), -1, _J, 3)
         valid = window[..., _VALID] > 1.0 - 1e-6  # (B, T, 24): both neighbours valid
         if self.config.mean_pose == 'running':
-            mean_m = np.stack([body.mean_m for body in bodies])
+            mean_m = np.stack([body.mean_m for body in bodies]).astype(np.float32)
         else:
             counts = valid.sum(axis=1)  # (B, 24)
-            sums = np.where(valid[..., None], centred, 0.0).sum(axis=1)
-            mean_m = sums / np.maximum(counts, 1)[..., None]
-        x = np.where(valid[..., None], centred - mean_m[:, None], 0.0)  # missing joints: zero
+            sums = (centred * valid[..., None]).sum(axis=1)
+            mean_m = sums / np.maximum(counts, 1)[..., None].astype(np.float32)
+        x = (centred - mean_m[:, None]) * valid[..., None]  # missing joints: zero
         return x, mean_m, window[..., _ROOT], padded
 
     def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
@@ -430,7 +437,7 @@ class Predictor:
             return []
         x, mean_m, roots_m, padded = self._windows([body for _, body in due])
         start = time.perf_counter()
-        forecast, feats, spread = self._infer(torch.from_numpy(x.astype(np.float32)))
+        forecast, feats, spread = self._infer(torch.from_numpy(x))
         self.last_inference_s = time.perf_counter() - start
         self.counts['batches'] += 1
         self.counts['forecasts'] += len(due)
@@ -447,8 +454,8 @@ class Predictor:
         else:
             future_roots = np.broadcast_to(root[:, None], (len(due), self.output_frames, 3))
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
-        positions = forecast + mean_m[:, None].astype(np.float32)
-        positions += future_roots[:, :, None].astype(np.float32)
+        positions = forecast + mean_m[:, None]
+        positions += future_roots[:, :, None]
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
