@@ -20,7 +20,11 @@ Starts the node as its own process and publishes Skeleton messages from this
 one (best-effort sensor-data QoS, as a tracker would), stamped with the
 publish time; each forecast carries the stamp of the newest frame it used, so
 its receive time minus its stamp is the input-to-forecast latency (one
-machine, one system clock).  Scenarios: one body at 60 Hz and ten bodies at
+machine, one system clock).  Receipt is measured twice: when this
+process's callback runs (p50 ... max), and when the middleware took the
+sample in (`arrival_*`, the `received_timestamp` of rclpy's MessageInfo),
+which leaves out the time this single-threaded process spends publishing the
+rest of a burst before it gets to the callbacks.  Scenarios: one body at 60 Hz and ten bodies at
 30 Hz (all ten published together, as a tracker does per camera frame), for
 each inference mode (in the input callback, or in the predict-rate timer),
 and the transport floor: a relay without a model in the node's place
@@ -90,14 +94,17 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
     executor.add_node(node)
     pub = node.create_publisher(Skeleton, '/bench/skeletons', qos_profile_sensor_data)
     reliable = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
-    latencies_ms = []
+    latencies_ms, arrivals_ms = [], []
     diagnostics = {}
     started = {'t': None}
 
-    def on_forecast(msg):
+    def on_forecast(msg, info):
         if started['t'] is not None and time.monotonic() - started['t'] > warmup_s:
             now_ns = node.get_clock().now().nanoseconds
-            latencies_ms.append((now_ns - conv.time_to_ns(msg.header.stamp)) / 1e6)
+            stamp_ns = conv.time_to_ns(msg.header.stamp)
+            latencies_ms.append((now_ns - stamp_ns) / 1e6)
+            if info['received_timestamp']:  # 0 where the middleware does not set it
+                arrivals_ms.append((info['received_timestamp'] - stamp_ns) / 1e6)
 
     def on_diagnostics(msg):
         for status in msg.status:
@@ -143,7 +150,7 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
         rclpy.shutdown()
         node_proc.send_signal(signal.SIGTERM)
         node_proc.wait(timeout=20)
-    lat = np.array(latencies_ms)
+    lat, arrival = np.array(latencies_ms), np.array(arrivals_ms)
     expected = bodies * rate_hz * duration_s
     inference_p50 = float(diagnostics.get('inference_ms_p50', 'nan'))
     p50 = float(np.percentile(lat, 50)) if lat.size else float('nan')
@@ -154,6 +161,8 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
         'p90_ms': float(np.percentile(lat, 90)) if lat.size else float('nan'),
         'p99_ms': float(np.percentile(lat, 99)) if lat.size else float('nan'),
         'max_ms': float(lat.max()) if lat.size else float('nan'),
+        'arrival_p50_ms': float(np.percentile(arrival, 50)) if arrival.size else float('nan'),
+        'arrival_p99_ms': float(np.percentile(arrival, 99)) if arrival.size else float('nan'),
         'node_inference_p50_ms': inference_p50,
         'node_input_to_publish_p50_ms': float(diagnostics.get('input_to_publish_ms_p50',
                                                               'nan')),
@@ -191,21 +200,23 @@ def main(argv=None) -> int:
                    for run in range(args.runs)
                    for mode in args.modes.split(',') for bodies, rate in SCENARIOS]
     header = (f'{"run":>3s} {"mode":9s} {"bodies":>6s} {"Hz":>5s} {"n":>6s} {"p50 ms":>7s} '
-              f'{"p90 ms":>7s} {"p99 ms":>7s} {"max ms":>7s} {"infer ms":>8s} {"share":>6s} '
-              f'{"RSS MB":>7s}')
+              f'{"p90 ms":>7s} {"p99 ms":>7s} {"max ms":>7s} {"arr p50":>7s} {"arr p99":>7s} '
+              f'{"infer ms":>8s} {"share":>6s} {"RSS MB":>7s}')
     print(f'model: {model_path}, node torch threads: {args.num_threads}')
     print(header)
     for r in results:
         print(f'{r["run"]:3d} {r["mode"]:9s} {r["bodies"]:6d} {r["rate_hz"]:5.0f} '
               f'{r["forecasts"]:6d} {r["p50_ms"]:7.2f} {r["p90_ms"]:7.2f} {r["p99_ms"]:7.2f} '
-              f'{r["max_ms"]:7.2f} {r["node_inference_p50_ms"]:8.2f} '
+              f'{r["max_ms"]:7.2f} {r["arrival_p50_ms"]:7.2f} {r["arrival_p99_ms"]:7.2f} '
+              f'{r["node_inference_p50_ms"]:8.2f} '
               f'{r["inference_share_of_p50"]:6.0%} {r["node_rss_mb"]:7.0f}')
     summary = _median_over_runs(results)
     if args.runs > 1:
         print(f'median over {args.runs} runs:')
         for key, r in summary.items():
             print(f'    {key}: p50 {r["p50_ms"]:.2f} ms, p99 {r["p99_ms"]:.2f} ms '
-                  f'(p99 of the runs {r["p99_ms_min"]:.2f}-{r["p99_ms_max"]:.2f})')
+                  f'(p99 of the runs {r["p99_ms_min"]:.2f}-{r["p99_ms_max"]:.2f}); '
+                  f'at arrival p50 {r["arrival_p50_ms"]:.2f}, p99 {r["arrival_p99_ms"]:.2f}')
     if args.json:
         write_json(args.json, {'model': str(model_path), 'num_threads': args.num_threads,
                                'runs': args.runs, 'results': results,
@@ -221,9 +232,11 @@ def _median_over_runs(results) -> dict:
     summary = {}
     for key, runs in grouped.items():
         p99 = [r['p99_ms'] for r in runs]
-        summary[key] = {'p50_ms': float(np.median([r['p50_ms'] for r in runs])),
-                        'p99_ms': float(np.median(p99)), 'p99_ms_min': float(min(p99)),
-                        'p99_ms_max': float(max(p99)), 'runs': len(runs)}
+        median = (lambda key: float(np.median([r[key] for r in runs])))
+        summary[key] = {'p50_ms': median('p50_ms'), 'p99_ms': float(np.median(p99)),
+                        'p99_ms_min': float(min(p99)), 'p99_ms_max': float(max(p99)),
+                        'arrival_p50_ms': median('arrival_p50_ms'),
+                        'arrival_p99_ms': median('arrival_p99_ms'), 'runs': len(runs)}
     return summary
 
 

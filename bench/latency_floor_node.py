@@ -16,8 +16,9 @@
 """
 The transport floor of bench_latency.py: a relay in the predictor node's place.
 
-Takes each Skeleton on /bench/skeletons (the node's input QoS), converts it
-as the node does and publishes a MotionForecast of the shipped model's size
+Takes each Skeleton on /bench/skeletons (the node's input QoS: best effort,
+depth 100), reads it as the node does (serialized, conv.skeleton_from_serialized)
+and publishes a MotionForecast of the shipped model's size
 (100 frames x 24 joints) with the input's stamp on
 /motion_predictor/forecast, with no model and no buffering: what DDS, rclpy
 and the message conversions cost on their own.
@@ -48,8 +49,8 @@ def main() -> int:
     diagnostics_pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
     zeros = np.zeros((FORECAST_FRAMES, skeleton.NUM_JOINTS, 3), np.float32)
 
-    def relay(msg):
-        frame = conv.skeleton_from_msg(msg)
+    def relay(data: bytes):
+        frame = conv.skeleton_from_serialized(data)
         forecast_pub.publish(conv.forecast_to_msg(conv.ForecastData(
             stamp_ns=frame.stamp_ns, frame_id=frame.frame_id, body_id=frame.body_id,
             model_name='relay', joint_names=skeleton.JOINT_NAMES,
@@ -60,7 +61,10 @@ def main() -> int:
             name='motion_predictor: predictor',
             values=[KeyValue(key='inference_ms_p50', value='0.0')])]))
 
-    node.create_subscription(Skeleton, '/bench/skeletons', relay, qos_profile_sensor_data)
+    sensor_data = QoSProfile(depth=100, reliability=qos_profile_sensor_data.reliability,
+                             durability=qos_profile_sensor_data.durability,
+                             history=qos_profile_sensor_data.history)
+    node.create_subscription(Skeleton, '/bench/skeletons', relay, sensor_data, raw=True)
     node.create_timer(1.0, diagnostics)
     try:
         rclpy.spin(node)

@@ -16,6 +16,9 @@
 
 from pathlib import Path
 
+from geometry_msgs.msg import Point
+from hypothesis import given, settings, strategies as st
+
 from motionte_ros import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
@@ -25,6 +28,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from ros_helpers import node_process, ros_context, spin_until
 
 HERE = Path(__file__).resolve().parent
@@ -135,3 +139,54 @@ def test_float32_fill_uses_the_fast_path():
     values = np.arange(7200, dtype=np.float32)
     msg.positions = conv._float32_field(values)
     np.testing.assert_array_equal(np.frombuffer(msg.positions, dtype=np.float32), values)
+
+
+_names = st.lists(st.text(max_size=12), max_size=30)
+
+
+@settings(max_examples=200, deadline=None)
+@given(stamp_ns=st.integers(0, 2 ** 62), frame_id=st.text(max_size=20),
+       body_id=st.text(max_size=20), names=_names, num_points=st.integers(0, 30),
+       num_confidence=st.integers(0, 30), seed=st.integers(0, 2 ** 32 - 1))
+def test_serialized_skeleton_reads_as_rclpy_deserializes_it(stamp_ns, frame_id, body_id, names,
+                                                            num_points, num_confidence, seed):
+    rng = np.random.default_rng(seed)
+    msg = Skeleton(body_id=body_id, joint_names=names,
+                   positions=[Point(x=x, y=y, z=z) for x, y, z in
+                              rng.normal(size=(num_points, 3)).tolist()],
+                   confidence=conv._float32_field(rng.random(num_confidence)))
+    msg.header.stamp = conv.ns_to_time(stamp_ns)
+    msg.header.frame_id = frame_id
+    data = serialize_message(msg)
+    fast = conv.skeleton_from_serialized(data)
+    slow = conv.skeleton_from_msg(deserialize_message(data, Skeleton))
+    assert (fast.stamp_ns, fast.frame_id, fast.body_id, fast.joint_names) == \
+        (slow.stamp_ns, slow.frame_id, slow.body_id, slow.joint_names)
+    np.testing.assert_array_equal(fast.positions_m, slow.positions_m.reshape(-1, 3))
+    assert (fast.confidence is None) == (slow.confidence is None)
+    if fast.confidence is not None:
+        np.testing.assert_array_equal(fast.confidence, slow.confidence)
+    # Every cut of the bytes is refused with ValueError, never read past its end.
+    for cut in sorted({0, 3, 11, len(data) // 2, len(data) - 1}):
+        if cut < len(data) and not _still_a_skeleton(data[:cut]):
+            with pytest.raises(ValueError):
+                conv.skeleton_from_serialized(data[:cut])
+
+
+def _still_a_skeleton(data: bytes) -> bool:
+    """Whether a cut message happens to end on a field boundary (a shorter valid Skeleton)."""
+    try:
+        deserialize_message(data, Skeleton)
+    except Exception:
+        return False
+    return True
+
+
+def test_other_encodings_of_a_skeleton_go_through_rclpy():
+    msg = conv.skeleton_to_msg(5, 'world', 'b', ('pelvis',), np.ones((1, 3)))
+    data = bytearray(serialize_message(msg))
+    with pytest.raises(ValueError, match='not a serialized Skeleton'):
+        conv.skeleton_from_serialized(b'\x00\x00' + bytes(data[2:]))  # big-endian header
+    data[-1:] = b''  # truncated
+    with pytest.raises(ValueError, match='truncated|fit'):
+        conv.skeleton_from_serialized(bytes(data))

@@ -32,6 +32,7 @@ from motionte_ros.predictor import Predictor, PredictorConfig  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
 from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
 import torch  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
@@ -125,6 +126,9 @@ def _junk(now_ns):
     yield conv.skeleton_to_msg(now_ns - 9 * 10 ** 8, 'map', 'junk', NAMES, inf)
     for i in range(40):                                          # a flood of body ids
         yield conv.skeleton_to_msg(now_ns - 10 ** 9, 'world', f'flood{i}', NAMES, pose)
+    raw = serialize_message(good)
+    yield raw[:len(raw) // 2]                                    # truncated on the wire
+    yield raw[:12] + b'\xff\xff\xff\x7f' + raw[16:]             # a 2 GB string length
 
 
 def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_path):
@@ -188,7 +192,7 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
                            ('drop/length_mismatch', 2), ('drop/duplicate_joint_names', 1),
                            ('drop/unknown_joint_names', 1), ('drop/bad_stamp', 1),
                            ('drop/future_stamp', 1), ('reset_backwards', 1),
-                           ('reset_frame_id', 1)):
+                           ('reset_frame_id', 1), ('drop/malformed', 2)):
             assert int(values[key]) == count, (key, values)
         assert int(values['bodies_evicted']) >= 30
         # Warm-up: the first forecast comes once 0.25 s are buffered (the 16th frame).

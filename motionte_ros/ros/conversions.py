@@ -23,6 +23,7 @@ a per-element check (about 2 us for 7,200 values instead of about 0.5 ms).
 
 import array
 from dataclasses import dataclass
+import struct
 from typing import Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Duration, Time
@@ -90,6 +91,81 @@ def skeleton_from_msg(msg: Skeleton) -> SkeletonFrame:
         stamp_ns=time_to_ns(msg.header.stamp), frame_id=msg.header.frame_id,
         body_id=msg.body_id, joint_names=tuple(msg.joint_names),
         positions_m=positions.reshape(-1, 3), confidence=confidence)
+
+
+_CDR_LE = b'\x00\x01'  # encapsulation of little-endian plain CDR, what ROS 2 RMWs send
+
+
+def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
+    """
+    Read a serialized Skeleton (a raw subscription's bytes) into arrays.
+
+    The same SkeletonFrame as `skeleton_from_msg(deserialize_message(data,
+    Skeleton))`: little-endian CDR, what the ROS 2 middlewares send, is read
+    directly (about 15 us instead of 85: rclpy builds a Python object per
+    Point); any other encoding goes through rclpy.  Raises ValueError if the
+    bytes are not a Skeleton.
+    """
+    if bytes(data[:2]) != _CDR_LE:
+        from rclpy.serialization import deserialize_message
+        try:
+            return skeleton_from_msg(deserialize_message(data, Skeleton))
+        except Exception as e:  # rclpy raises various types for bad bytes
+            raise ValueError(f'not a serialized Skeleton: {e}') from None
+    return _skeleton_from_cdr_le(bytes(data))
+
+
+def _cdr_aligned(pos: int, align: int) -> int:
+    """Return `pos` moved up to `align` bytes; CDR aligns from the end of the 4-byte header."""
+    return pos + (-(pos - 4)) % align
+
+
+def _cdr_strings(data: bytes, pos: int, n: int) -> Tuple[Tuple[str, ...], int]:
+    """Read `n` CDR strings (uint32 length with the NUL, bytes, NUL) at `pos`; return the end."""
+    out = []
+    for _ in range(n):
+        pos = _cdr_aligned(pos, 4)
+        if pos + 4 > len(data):
+            raise ValueError(f'Skeleton message truncated at byte {pos} of {len(data)}')
+        (length,) = struct.unpack_from('<I', data, pos)
+        end = pos + 4 + length
+        if length == 0 or end > len(data) or data[end - 1] != 0:
+            raise ValueError(f'Skeleton message: bad string at byte {pos}')
+        try:
+            out.append(data[pos + 4:end - 1].decode('utf-8'))
+        except UnicodeDecodeError as e:
+            raise ValueError(f'Skeleton message: a string is not UTF-8 ({e})') from None
+        pos = end
+    return tuple(out), pos
+
+
+def _cdr_count(data: bytes, pos: int, item_bytes: int, align: int) -> Tuple[int, int]:
+    """Read a sequence length at `pos`; return it and where its (aligned) items start."""
+    pos = _cdr_aligned(pos, 4)
+    if pos + 4 > len(data):
+        raise ValueError(f'Skeleton message truncated at byte {pos} of {len(data)}')
+    (n,) = struct.unpack_from('<I', data, pos)
+    start = _cdr_aligned(pos + 4, align) if n else pos + 4
+    if start + n * item_bytes > len(data):
+        raise ValueError(f'Skeleton message: {n} items do not fit its {len(data)} bytes')
+    return n, start
+
+
+def _skeleton_from_cdr_le(data: bytes) -> SkeletonFrame:
+    if len(data) < 12:
+        raise ValueError(f'Skeleton message truncated: {len(data)} bytes')
+    sec, nanosec = struct.unpack_from('<iI', data, 4)  # header.stamp
+    (frame_id, body_id), pos = _cdr_strings(data, 12, 2)
+    n, pos = _cdr_count(data, pos, 5, 4)  # each name: 4 length bytes and a NUL at least
+    joint_names, pos = _cdr_strings(data, pos, n)
+    n, pos = _cdr_count(data, pos, 24, 8)  # geometry_msgs/Point: 3 float64
+    positions = np.frombuffer(data, '<f8', 3 * n, pos).reshape(-1, 3).astype(np.float64)
+    pos += 24 * n
+    n, pos = _cdr_count(data, pos, 4, 4)
+    confidence = np.frombuffer(data, '<f4', n, pos).astype(np.float32) if n else None
+    return SkeletonFrame(stamp_ns=sec * NS_PER_S + nanosec, frame_id=frame_id,
+                         body_id=body_id, joint_names=joint_names, positions_m=positions,
+                         confidence=confidence)
 
 
 def skeleton_to_msg(stamp_ns: int, frame_id: str, body_id: str, joint_names: Sequence[str],
