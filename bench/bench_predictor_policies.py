@@ -128,7 +128,8 @@ def warmup_errors(loaded, trials: List[np.ndarray], fps: float, starts_per_trial
     """Score the 'pad' policy tau seconds after a body appears, against zero velocity."""
     rng = np.random.default_rng(seed)
     t_out = loaded.output_frames
-    taus = list(WARMUP_S) + [(loaded.input_frames - 1) / fps]
+    window_s = (loaded.input_frames - 1) / fps  # the full window: no padding from here on
+    taus = [tau for tau in WARMUP_S if tau < window_s] + [window_s]
     preds = {tau: [] for tau in taus}
     zero = {tau: [] for tau in taus}
     targets = {tau: [] for tau in taus}

@@ -250,8 +250,11 @@ class PredictorNode(Node):
         more messages arrived during that pass they are forecast next, and the
         features, actions and markers of all of them follow the last forecast.
         """
+        self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
+
+    def _handle_input(self, msgs: list):
+        """Forecast the bodies of `msgs` and of what queues up meanwhile; then side outputs."""
         published = []
-        msgs = [msg] + self._take_queued(MAX_DRAIN - 1)
         taken = len(msgs)
         while msgs:
             arrival_ns = time.perf_counter_ns()
@@ -321,11 +324,17 @@ class PredictorNode(Node):
             outputs = self.predictor.step(self._now_ns())
             self._publish_forecasts(outputs)
             self._publish_side_outputs(outputs)
-        # Markers are drawn here, off the input path: 3 ms for ten bodies would
-        # otherwise delay the forecasts of the next bodies in the input queue.
+        # Markers are drawn here, off the input path (about 0.3 ms a body), only
+        # while someone subscribes to them, and input that queues up meanwhile
+        # is forecast first, between two bodies' markers.
         due, self._markers_due = self._markers_due, {}
+        drawing = self._markers_pub.get_subscription_count() > 0
         for out in due.values():
-            self._publish_markers(out)
+            queued = self._take_queued(MAX_DRAIN)
+            if queued:
+                self._handle_input(queued)
+            if drawing:
+                self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
