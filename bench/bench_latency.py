@@ -24,12 +24,12 @@ machine, one system clock).  Receipt is measured twice: when this
 process's callback runs (p50 ... max), and when the middleware took the
 sample in (`arrival_*`, the `received_timestamp` of rclpy's MessageInfo),
 which leaves out the time this single-threaded process spends publishing the
-rest of a burst before it gets to the callbacks.  Scenarios: one body at 60 Hz and ten bodies at
-30 Hz (all ten published together, as a tracker does per camera frame), for
-each inference mode (in the input callback, or in the predict-rate timer),
-and the transport floor: a relay without a model in the node's place
-(latency_floor_node.py).  Also reports the node's own inference time and
-resident memory.
+rest of a burst before it gets to the callbacks.  Scenarios: one body at 60
+Hz and ten bodies at 30 Hz (all ten published together, as a tracker does
+per camera frame), for each inference mode (in the input callback, or in the
+predict-rate timer), and the transport floor: a relay without a model in the
+node's place (latency_floor_node.py).  Also reports the node's own inference
+time and resident memory.
 
     . .venv/env.sh && python bench/bench_latency.py --json build/bench_latency.json
 """

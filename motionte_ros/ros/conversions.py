@@ -33,6 +33,7 @@ from motionte_ros import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
 import numpy as np
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -107,7 +108,6 @@ def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
     bytes are not a Skeleton.
     """
     if bytes(data[:2]) != _CDR_LE:
-        from rclpy.serialization import deserialize_message
         try:
             return skeleton_from_msg(deserialize_message(data, Skeleton))
         except Exception as e:  # rclpy raises various types for bad bytes
