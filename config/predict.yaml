@@ -13,7 +13,7 @@
     predict_rate_hz: 60.0         # forecasts per second per body at most
     infer_on_input: true          # forecast in the input callback (lowest latency)
     marker_horizons_ms: [200.0, 500.0, 1000.0]
-    markers_rate_hz: 15.0         # 0 = no markers
+    markers_rate_hz: 15.0         # 0 = no markers; drawn only while ~/markers has a subscriber
     feature_layer: bottleneck     # lower | bottleneck | upper | ... | '' = none
     classify: true                # ~/action (off with a warning if the model has none)
     uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2

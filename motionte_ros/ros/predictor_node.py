@@ -68,7 +68,8 @@ PARAMETERS = {
     'infer_on_input': (True, 'forecast in the input callback when a body is due (low '
                        'latency); false: in the timer, batched across bodies', False),
     'marker_horizons_ms': ([200.0, 500.0, 1000.0], 'forecast horizons drawn as markers', True),
-    'markers_rate_hz': (15.0, 'marker updates per second per body; 0 = no markers', True),
+    'markers_rate_hz': (15.0, 'marker updates per second per body, drawn while ~/markers has '
+                        'a subscriber; 0 = no markers', True),
     'feature_layer': ('bottleneck', "layer published on ~/features ('lower', 'bottleneck', "
                       "'upper', ...); empty: none", False),
     'classify': (True, 'publish action estimates on ~/action (needs a classifier)', False),
