@@ -190,3 +190,14 @@ def test_other_encodings_of_a_skeleton_go_through_rclpy():
     data[-1:] = b''  # truncated
     with pytest.raises(ValueError, match='truncated|fit'):
         conv.skeleton_from_serialized(bytes(data))
+
+
+def test_joint_names_seen_before_are_reused_only_when_the_bytes_match():
+    pose = np.zeros((3, 3))
+    msgs = [conv.skeleton_to_msg(5, 'w', 'b', names, pose) for names in
+            (('a', 'b', 'c'), ('a', 'b', 'cd'), ('a', 'b', 'c'), ('ab', 'b', 'c'))]
+    for _ in range(2):  # the second pass reads every name tuple from the seen bytes
+        for msg in msgs:
+            frame = conv.skeleton_from_serialized(serialize_message(msg))
+            assert frame.joint_names == tuple(msg.joint_names)
+    assert len(conv._JOINT_NAMES_SEEN) <= conv._MAX_JOINT_NAMES_SEEN

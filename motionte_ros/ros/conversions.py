@@ -22,6 +22,7 @@ a per-element check (about 2 us for 7,200 values instead of about 0.5 ms).
 """
 
 import array
+from collections import OrderedDict
 from dataclasses import dataclass
 import struct
 from typing import Mapping, Optional, Sequence, Tuple
@@ -95,6 +96,10 @@ def skeleton_from_msg(msg: Skeleton) -> SkeletonFrame:
 
 
 _CDR_LE = b'\x00\x01'  # encapsulation of little-endian plain CDR, what ROS 2 RMWs send
+# The serialized joint_names of the last few name tuples seen (count and strings, as they
+# appear in a message) -> the tuple: a tracker sends the same names in every message.
+_JOINT_NAMES_SEEN: 'OrderedDict[bytes, Tuple[str, ...]]' = OrderedDict()
+_MAX_JOINT_NAMES_SEEN = 8
 
 
 def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
@@ -103,9 +108,9 @@ def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
 
     The same SkeletonFrame as `skeleton_from_msg(deserialize_message(data,
     Skeleton))`: little-endian CDR, what the ROS 2 middlewares send, is read
-    directly (about 15 us instead of 85: rclpy builds a Python object per
-    Point); any other encoding goes through rclpy.  Raises ValueError if the
-    bytes are not a Skeleton.
+    directly (about 6 us, 16 when the joint names are new, instead of 50-85:
+    rclpy builds a Python object per Point); any other encoding goes through
+    rclpy.  Raises ValueError if the bytes are not a Skeleton.
     """
     if bytes(data[:2]) != _CDR_LE:
         try:
@@ -151,13 +156,26 @@ def _cdr_count(data: bytes, pos: int, item_bytes: int, align: int) -> Tuple[int,
     return n, start
 
 
+def _cdr_joint_names(data: bytes, pos: int) -> Tuple[Tuple[str, ...], int]:
+    """Read the joint_names sequence at `pos`, from bytes seen before when they match."""
+    pos = _cdr_aligned(pos, 4)  # a sequence's length is 4-aligned, so its layout is fixed
+    for raw, names in tuple(_JOINT_NAMES_SEEN.items()):
+        if data.startswith(raw, pos):
+            return names, pos + len(raw)
+    n, start = _cdr_count(data, pos, 5, 4)  # each name: 4 length bytes and a NUL at least
+    names, end = _cdr_strings(data, start, n)
+    _JOINT_NAMES_SEEN[data[pos:end]] = names
+    while len(_JOINT_NAMES_SEEN) > _MAX_JOINT_NAMES_SEEN:
+        _JOINT_NAMES_SEEN.popitem(last=False)
+    return names, end
+
+
 def _skeleton_from_cdr_le(data: bytes) -> SkeletonFrame:
     if len(data) < 12:
         raise ValueError(f'Skeleton message truncated: {len(data)} bytes')
     sec, nanosec = struct.unpack_from('<iI', data, 4)  # header.stamp
     (frame_id, body_id), pos = _cdr_strings(data, 12, 2)
-    n, pos = _cdr_count(data, pos, 5, 4)  # each name: 4 length bytes and a NUL at least
-    joint_names, pos = _cdr_strings(data, pos, n)
+    joint_names, pos = _cdr_joint_names(data, pos)
     n, pos = _cdr_count(data, pos, 24, 8)  # geometry_msgs/Point: 3 float64
     positions = np.frombuffer(data, '<f8', 3 * n, pos).reshape(-1, 3).astype(np.float64)
     pos += 24 * n

@@ -188,8 +188,8 @@ class PredictorNode(Node):
         self._markers_pub = self.create_publisher(MarkerArray, '~/markers', out_qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Skeleton input arrives serialized and is read straight into arrays
-        # (conv.skeleton_from_serialized: 15 us, against 85 us through rclpy's
-        # message objects); the other types are deserialized by rclpy.
+        # (conv.skeleton_from_serialized: about 6 us, against 50-85 us through
+        # rclpy's message objects); the other types are deserialized by rclpy.
         self._raw_input = p['input_type'] == 'skeleton'
         msg_type, self._to_frames = {
             'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(data),)),
