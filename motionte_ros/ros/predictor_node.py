@@ -249,7 +249,8 @@ class PredictorNode(Node):
         Frames of several bodies that arrive together (a tracker publishes all
         bodies of a camera frame at once) share one batched forward pass.  When
         more messages arrived during that pass they are forecast next, and the
-        features, actions and markers of all of them follow the last forecast.
+        features and actions of all of them follow the last forecast (markers:
+        the timer).
         """
         self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
 
@@ -329,12 +330,11 @@ class PredictorNode(Node):
         # while someone subscribes to them, and input that queues up meanwhile
         # is forecast first, between two bodies' markers.
         due, self._markers_due = self._markers_due, {}
-        drawing = self._markers_pub.get_subscription_count() > 0
-        for out in due.values():
-            queued = self._take_queued(MAX_DRAIN)
-            if queued:
-                self._handle_input(queued)
-            if drawing:
+        if self._markers_pub.get_subscription_count() > 0:
+            for out in due.values():
+                queued = self._take_queued(MAX_DRAIN)
+                if queued:
+                    self._handle_input(queued)
                 self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
             self._arrival_ns.pop(body_id, None)
