@@ -72,6 +72,9 @@ class TrainConfig:
     # 'sum': 1/2 squared error summed over a window's 3 x 24 x T numbers, averaged over
     # windows (Caffe's Euclidean loss, the paper's); 'mean': mean over every number.
     loss_reduction: str = 'sum'
+    # 'squared': squared error of each coordinate (the paper's); 'euclidean': the
+    # Euclidean distance of each joint, the error the benchmarks report (MPJPE).
+    loss_norm: str = 'squared'
     augment_yaw: bool = False            # rotate each training window about Z at random
     augment_mirror: bool = False         # mirror half the training windows left <-> right
     max_train_windows: int = 0           # > 0: a seeded subset of this many training windows
@@ -121,17 +124,30 @@ def lr_at(config: TrainConfig, epoch: int) -> float:
 
 
 def prediction_loss(pred: torch.Tensor, target: torch.Tensor, last_input: torch.Tensor,
-                    velocity_weight: float, reduction: str = 'sum') -> torch.Tensor:
-    """Return the squared error of positions (B, T, J, 3) plus weighted velocity error."""
+                    velocity_weight: float, reduction: str = 'sum',
+                    norm: str = 'squared') -> torch.Tensor:
+    """Return the position error of (B, T, J, 3) windows plus the weighted velocity error."""
     assert reduction in ('sum', 'mean'), f"reduction must be 'sum' or 'mean', got {reduction}"
-    # 'sum': 1/2 the squared norm of each window's error, averaged over windows.
-    scale = 0.5 * pred[0].numel() if reduction == 'sum' else 1.0
-    loss = F.mse_loss(pred, target)
+    assert norm in ('squared', 'euclidean'), f"norm must be 'squared' or 'euclidean', got {norm}"
+
+    def error(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        if norm == 'squared':
+            return F.mse_loss(a, b)
+        # The norm's gradient is undefined at 0: keep it finite where a joint is exact.
+        return torch.sqrt(((a - b) ** 2).sum(-1) + 1e-12).mean()
+
+    # 'sum': per window, 1/2 the squared norm of its error ('squared') or the sum of
+    # its joints' distances ('euclidean'), averaged over windows.
+    if reduction == 'mean':
+        scale = 1.0
+    else:
+        scale = 0.5 * pred[0].numel() if norm == 'squared' else pred[0].numel() / 3
+    loss = error(pred, target)
     if velocity_weight > 0:
         # Frame differences, the first one taken from the last observed pose.
         pv = torch.diff(torch.cat([last_input, pred], dim=1), dim=1)
         tv = torch.diff(torch.cat([last_input, target], dim=1), dim=1)
-        loss = loss + velocity_weight * F.mse_loss(pv, tv)
+        loss = loss + velocity_weight * error(pv, tv)
     return scale * loss
 
 
@@ -359,7 +375,7 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
                            config.augment_mirror)
             x, y = x.to(device), y.to(device)  # (b, T, J, 3)
             loss = prediction_loss(net(x), y, x[:, -1:], config.velocity_loss_weight,
-                                   config.loss_reduction)
+                                   config.loss_reduction, config.loss_norm)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

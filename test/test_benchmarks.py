@@ -200,11 +200,35 @@ def test_cmu_benchmark_runs_on_written_files(tmp_path, capsys):
     # Both predict the same 25 frames; simlpe observes the last 10 of the 50.
     assert results['training']['simlpe']['input_frames'] == 10
     assert results['training']['h_te_residual']['input_frames'] == 50
+    # Each trains on every window its own length fills: 3 files of 100 frames (every
+    # 2nd of 200), 10 + 25 frames -> 66 windows a file, 50 + 25 -> 26.
+    assert results['training']['simlpe']['train_windows'] == 3 * 66
+    assert results['training']['h_te_residual']['train_windows'] == 3 * 26
+    assert results['train_windows'] == 3 * 26
     rows = results['published']['MSR-GCN']['rows']
     assert rows['mean of 3 present']['80'] == pytest.approx((14.99 + 12.84 + 6.31) / 3)
     assert (out / 'r.png').stat().st_size > 0
     printed = capsys.readouterr().out
     assert 'zero_velocity' in printed and 'MSR-GCN' in printed
+
+
+def test_cmu_benchmark_validation_scores_held_out_train_files(tmp_path, capsys):
+    root = write_cmu_benchmark(tmp_path / 'data')
+    out = tmp_path / 'v.json'
+    code = cmu_benchmark.main(['--data', str(root), '--validate', '--json', str(out),
+                               '--quiet'])
+    assert code == 0
+    results = json.loads(out.read_text())
+    inventory = results['inventory']
+    # walking has two train files: the last is scored, not trained on; running keeps
+    # its only one; no test file is read and nothing is compared with published numbers.
+    assert inventory['scored_split'].startswith('validation')
+    assert inventory['files']['test'] == {'walking': ['walking_2.txt']}
+    assert inventory['files']['train']['walking'] == ['walking_1.txt']
+    assert inventory['files']['train']['running'] == ['running_1.txt']
+    assert results['windows_per_action'] == {'walking': 8}
+    assert 'published' not in results and 'targets' not in results
+    assert 'VALIDATION' in capsys.readouterr().out
 
 
 def test_cmu_benchmark_reports_a_missing_folder(tmp_path, capsys):

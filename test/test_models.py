@@ -259,6 +259,29 @@ def test_relative_input_makes_the_residual_model_shift_with_the_pose(name):
     assert not torch.allclose(absolute(x + shift), absolute(x) + shift)
 
 
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_relative_anchor_gives_the_encoder_the_pose_and_the_motion(name):
+    torch.manual_seed(0)
+    model = registry.build(name, {**SMALL[name], 'residual': True, 'relative_input': True,
+                                  'relative_anchor': True}).eval()
+    x = _x()
+    shift = torch.tensor([0.2, -0.1, 0.05])
+    # The encoder sees where the body is (unlike relative_input alone) ...
+    assert not torch.allclose(model.features(x + shift)['bottleneck'],
+                              model.features(x)['bottleneck'])
+    # ... and the motion relative to it: its input is the window minus its last
+    # pose with that pose in the last frame, i.e. the same as an absolute model
+    # fed that window.
+    plain = registry.build(name, {**SMALL[name], 'residual': True}).eval()
+    plain.load_state_dict(model.state_dict())
+    last = x[:, -1:]
+    relative = torch.cat([(x - last)[:, :-1], last], dim=1)
+    torch.testing.assert_close(model.features(x)['bottleneck'],
+                               plain.features(relative)['bottleneck'])
+    with pytest.raises(AssertionError, match='needs relative_input'):
+        registry.build(name, {**SMALL[name], 'relative_anchor': True})
+
+
 def test_unknown_activation_raises():
     with pytest.raises(ValueError, match='unknown activation'):
         registry.build('s_te', {**SMALL['s_te'], 'activation': 'relu6'})

@@ -81,6 +81,29 @@ def test_loss_reductions():
         pytest.approx(1 + 2 * (1 / 3))
 
 
+def test_euclidean_loss_is_the_mean_joint_distance():
+    pred = torch.zeros(2, 3, 24, 3)
+    target = torch.zeros(2, 3, 24, 3)
+    target[..., 0], target[..., 1] = 3.0, 4.0  # every joint 5 away
+    target[1, :, 0] = 0.0  # ... but one joint per frame of the second window exact
+    last = torch.zeros(2, 1, 24, 3)
+    mean_distance = 5.0 * (2 * 3 * 24 - 3) / (2 * 3 * 24)
+    loss = train.prediction_loss(pred, target, last, 0.0, 'mean', 'euclidean')
+    assert float(loss) == pytest.approx(mean_distance, rel=1e-6)
+    # 'sum': each window's joint distances summed (72 joints x frames), averaged.
+    assert float(train.prediction_loss(pred, target, last, 0.0, 'sum', 'euclidean')) == \
+        pytest.approx(72 * mean_distance, rel=1e-6)
+    # Velocity: only the first predicted frame moves (the exact joint does not).
+    with_velocity = train.prediction_loss(pred, target, last, 2.0, 'mean', 'euclidean')
+    assert float(with_velocity) == pytest.approx(mean_distance + 2 * mean_distance / 3,
+                                                 rel=1e-6)
+    pred.requires_grad_(True)
+    train.prediction_loss(pred, target, last, 1.0, 'mean', 'euclidean').backward()
+    assert torch.isfinite(pred.grad).all()  # finite where a joint is exact
+    with pytest.raises(AssertionError, match='norm'):
+        train.prediction_loss(pred, target, last, 0.0, 'mean', 'l1')
+
+
 def test_unknown_optimizer_or_key_raises(tmp_path):
     with pytest.raises(ValueError, match='unknown optimizer'):
         train.run(_config(tmp_path, optimizer='lbfgs'), progress=False)

@@ -108,6 +108,10 @@ class CMUBenchmarkConfig:
     # Models trained and scored; zero velocity is added when missing.
     models: Tuple[ModelSpec, ...] = (ModelSpec(model='zero_velocity'),)
     save_dir: str = ''                   # '' = keep no weights; else one .pt per model
+    # True: choose recipes without the test split.  Each action's last train file
+    # (of actions with two or more) is held out and scored in its place, with the
+    # test split's windows per file; the models train on the other train files.
+    validate: bool = False
 
 
 def benchmark_root(config: CMUBenchmarkConfig) -> Path:
@@ -146,21 +150,24 @@ def sequence_mm(path: Path) -> np.ndarray:
 
 
 def load_windows(config: CMUBenchmarkConfig
-                 ) -> Tuple[np.ndarray, Dict[str, np.ndarray], Dict[str, Any]]:
-    """Return training windows (N, T, 25, 3), test windows {action: (n, T, 38, 3)}, inventory."""
+                 ) -> Tuple[List[np.ndarray], Dict[str, np.ndarray], Dict[str, Any]]:
+    """Return train sequences [(F, 25, 3)], scored windows {action: (n, T, 38, 3)}, inventory."""
     root = benchmark_root(config)
     length = config.input_frames + config.output_frames
     used = list(CMU_JOINTS.used)
+    train_files = list_files(root, 'train')
+    scored_files = list_files(root, 'test')
+    held_out: Dict[str, List[Path]] = {}
+    if config.validate:
+        held_out = {a: p[-1:] for a, p in train_files.items() if len(p) >= 2}
+        train_files = {a: p[:-1] if a in held_out else p for a, p in train_files.items()}
+        scored_files = held_out
     train, files = [], {'train': {}, 'test': {}}
-    for action, action_paths in list_files(root, 'train').items():
+    for action, action_paths in train_files.items():
         files['train'][action] = [p.name for p in action_paths]
-        for path in action_paths:
-            seq = sequence_mm(path)
-            if len(seq) >= length:
-                train.append(native.sliding_windows(seq[:, used], length,
-                                                    config.train_stride_frames))
+        train.extend(sequence_mm(path)[:, used] for path in action_paths)
     test = {}
-    for action, action_paths in list_files(root, 'test').items():
+    for action, action_paths in scored_files.items():
         files['test'][action] = [p.name for p in action_paths]
         windows = [native.cut_windows(seq, native.ltd_cmu_test_starts(
             len(seq), config.input_frames, config.output_frames,
@@ -171,9 +178,10 @@ def load_windows(config: CMUBenchmarkConfig
     if not train or not test:
         raise ValueError(f'{root}: no training windows or no test files')
     inventory = {'root': str(root), 'files': files, 'missing': missing_actions(root),
+                 'scored_split': 'validation (last train file)' if config.validate else 'test',
                  'scored_actions': list(test),
                  'trained_actions': [a for a, p in files['train'].items() if p]}
-    return np.concatenate(train), test, inventory
+    return train, test, inventory
 
 
 def with_zero_velocity(models: Sequence[ModelSpec]) -> Tuple[ModelSpec, ...]:
@@ -206,15 +214,16 @@ def published_reference(actions: Sequence[str], horizons_ms: Sequence[int]) -> D
 
 def run(config: CMUBenchmarkConfig, progress: bool = True) -> Dict[str, Any]:
     """Train the configured models on the benchmark's train split and score its test split."""
-    train_windows, test_windows, inventory = load_windows(config)
+    train_sequences, test_windows, inventory = load_windows(config)
     specs = with_zero_velocity(config.models)
     results = native.train_and_score(
-        specs, train_windows, test_windows, config.input_frames, config.output_frames,
+        specs, train_sequences, config.train_stride_frames, test_windows,
+        config.input_frames, config.output_frames,
         CMU_JOINTS, config.fps, config.horizons_ms, progress, config.save_dir or None)
     results['config'] = {**to_dict(config), 'horizons_ms': list(config.horizons_ms)}
     results['protocol'] = 'cmu_benchmark'
     results['inventory'] = inventory
-    if tuple(config.horizons_ms) == metrics.HORIZONS_MS:
+    if tuple(config.horizons_ms) == metrics.HORIZONS_MS and not config.validate:
         actions = inventory['scored_actions']
         results['published'] = published_reference(actions, config.horizons_ms)
         reference = results['published']['MSR-GCN']['rows'][f'mean of {len(actions)} present']
@@ -236,18 +245,24 @@ def main(argv=None) -> int:
     parser.add_argument('--data', help='folder holding cmu/expmap_convseq2seq (data_root)')
     parser.add_argument('--json', help='write the results to this JSON file')
     parser.add_argument('--png', help='write the error-against-horizon figure here')
+    parser.add_argument('--validate', action='store_true',
+                        help="score each action's last train file instead of the test split")
     parser.add_argument('--quiet', action='store_true', help='no training progress')
     args = parser.parse_args(argv)
     config = load_yaml(CMUBenchmarkConfig, args.config) if args.config else CMUBenchmarkConfig()
-    if args.data:
-        config = from_dict(CMUBenchmarkConfig, {**to_dict(config), 'data_root': args.data})
+    overrides = {**({'data_root': args.data} if args.data else {}),
+                 **({'validate': True} if args.validate else {})}
+    if overrides:
+        config = from_dict(CMUBenchmarkConfig, {**to_dict(config), **overrides})
     try:
         results = run(config, progress=not args.quiet)
     except (FileNotFoundError, ValueError) as e:
         print(f'motionte benchmark cmu: {e}', file=sys.stderr)
         return 1
     missing = results['inventory']['missing']
-    title = (f'CMU 8-action benchmark, {config.input_frames} -> {config.output_frames} frames '
+    split = 'VALIDATION (last train file per action), ' if config.validate else ''
+    title = (f'CMU 8-action benchmark, {split}{config.input_frames} -> '
+             f'{config.output_frames} frames '
              f"at {config.fps:g} Hz (nominal), {results['train_windows']} training windows; "
              f"missing here: train {missing['train'] or 'none'}, test {missing['test'] or 'none'}")
     print(native.format_results(results, title))

@@ -51,7 +51,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 import sys
-from typing import Any, Dict, Sequence, Tuple
+from typing import Any, Dict, List, Sequence, Tuple
 
 from motionte_ros import metrics
 from motionte_ros.benchmarks import native
@@ -125,8 +125,8 @@ def sequence_mm(path: Path) -> np.ndarray:
 
 
 def load_windows(config: H36MBenchmarkConfig
-                 ) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
-    """Return training windows (N, T, 22, 3) and test windows {action: (256, T, 32, 3)}."""
+                 ) -> Tuple[List[np.ndarray], Dict[str, np.ndarray]]:
+    """Return training sequences [(F, 22, 3)] and test windows {action: (256, T, 32, 3)}."""
     root = Path(config.data)
     if not config.data or not root.is_dir():
         raise FileNotFoundError(f'no Human3.6M folder at {config.data!r}; pass --data PATH '
@@ -137,10 +137,7 @@ def load_windows(config: H36MBenchmarkConfig
     for subject in config.train_subjects:
         for action in config.actions:
             for sub in (1, 2):
-                seq = sequence_mm(action_file(root, subject, action, sub))
-                if len(seq) >= length:
-                    train.append(native.sliding_windows(seq[:, used], length,
-                                                        config.train_stride_frames))
+                train.append(sequence_mm(action_file(root, subject, action, sub))[:, used])
     test = {}
     for action in config.actions:
         seqs = [sequence_mm(action_file(root, config.test_subject, action, sub))
@@ -149,9 +146,9 @@ def load_windows(config: H36MBenchmarkConfig
                                         config.windows_per_subaction)
         test[action] = np.concatenate([native.cut_windows(seq, s, length)
                                        for seq, s in zip(seqs, starts)])
-    if not train:
+    if not any(len(seq) >= length for seq in train):
         raise ValueError(f'{root}: no training sequence of at least {length} frames')
-    return np.concatenate(train), test
+    return train, test
 
 
 def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
@@ -200,10 +197,11 @@ def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
 
 def run(config: H36MBenchmarkConfig, progress: bool = True) -> Dict[str, Any]:
     """Train on the train subjects, score S5 (and the cross-dataset test if configured)."""
-    train_windows, test_windows = load_windows(config)
+    train_sequences, test_windows = load_windows(config)
     specs = with_zero_velocity(config.models)
     results = native.train_and_score(
-        specs, train_windows, test_windows, config.input_frames, config.output_frames,
+        specs, train_sequences, config.train_stride_frames, test_windows,
+        config.input_frames, config.output_frames,
         H36M_JOINTS, config.fps, config.horizons_ms, progress, config.save_dir or None)
     results['config'] = {**to_dict(config), 'horizons_ms': list(config.horizons_ms)}
     results['protocol'] = 'h36m'

@@ -217,7 +217,7 @@ def fit(spec: ModelSpec, windows_mm: np.ndarray, input_frames: int, output_frame
             batch = data[perm[step * tc.batch_size:(step + 1) * tc.batch_size]]
             x, y = batch[:, first:input_frames], batch[:, input_frames:]  # (b, T, J, 3)
             loss = train.prediction_loss(model(x), y, x[:, -1:], tc.velocity_loss_weight,
-                                         tc.loss_reduction)
+                                         tc.loss_reduction, tc.loss_norm)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
@@ -307,20 +307,42 @@ def score(trained: Mapping[str, Dict[str, Any]], test_windows_mm: Mapping[str, n
             'models': out}
 
 
-def train_and_score(specs: Sequence[ModelSpec], train_windows_mm: np.ndarray,
-                    test_windows_mm: Mapping[str, np.ndarray], input_frames: int,
-                    output_frames: int, joint_set: JointSet, fps: float,
+def training_windows(sequences_mm: Sequence[np.ndarray], length: int,
+                     stride: int) -> np.ndarray:
+    """Return every `length`-frame window (N, length, J, 3) of the sequences, `stride` apart."""
+    windows = [sliding_windows(seq, length, stride) for seq in sequences_mm if len(seq) >= length]
+    if not windows:
+        raise ValueError(f'no training sequence of at least {length} frames')
+    return np.concatenate(windows)
+
+
+def train_and_score(specs: Sequence[ModelSpec], train_sequences_mm: Sequence[np.ndarray],
+                    train_stride_frames: int, test_windows_mm: Mapping[str, np.ndarray],
+                    input_frames: int, output_frames: int, joint_set: JointSet, fps: float,
                     horizons_ms: Sequence[float] = metrics.HORIZONS_MS,
                     progress: bool = True, save_dir: Optional[str] = None) -> Dict[str, Any]:
-    """Fit every spec (baselines need no fit), score them all; return results and histories."""
+    """
+    Fit every spec (baselines need no fit), score them all; return results and histories.
+
+    Each model trains on every window of the training sequences (F, J_used, 3)
+    that its own observed frames and the predicted frames fill, as the
+    reference loaders cut them (a model observing 10 frames: 10 + 25).
+    """
     labels = [s.name for s in specs]
     assert len(set(labels)) == len(labels), f'model labels must be unique, got {labels}'
-    trained, training = {}, {}
+    trained, training, windows_by_length = {}, {}, {}
     for spec in specs:
-        entry = fit(spec, train_windows_mm, input_frames, output_frames, joint_set, progress)
+        observed = spec.input_frames or input_frames
+        length = observed + output_frames
+        if length not in windows_by_length:
+            windows_by_length[length] = training_windows(train_sequences_mm, length,
+                                                         train_stride_frames)
+        windows = windows_by_length[length]
+        entry = fit(spec, windows, observed, output_frames, joint_set, progress)
         trained[spec.name] = entry
         training[spec.name] = {'model': spec.model, 'model_config': _model_config(entry),
                                'input_frames': int(entry['model'].input_frames),
+                               'train_windows': int(len(windows)),
                                'train_time_s': entry['train_time_s'],
                                'epochs_run': len(entry['history']),
                                'final_loss': (entry['history'][-1]['loss']
@@ -329,7 +351,8 @@ def train_and_score(specs: Sequence[ModelSpec], train_windows_mm: np.ndarray,
             save_model(Path(save_dir) / f'{spec.name}.pt', spec, entry, joint_set)
     results = score(trained, test_windows_mm, input_frames, joint_set, fps, horizons_ms)
     results['training'] = training
-    results['train_windows'] = int(len(train_windows_mm))
+    results['train_windows'] = int(len(training_windows(
+        train_sequences_mm, input_frames + output_frames, train_stride_frames)))
     return results
 
 

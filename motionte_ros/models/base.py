@@ -30,7 +30,10 @@ K > 0 makes the output layer predict the K lowest DCT coefficients over
 time of each output coordinate (motionte_ros.dct), expanded to T_out frames
 by the inverse DCT: the forecast is smooth and the output layer, most of
 the weights, is K / T_out its size; `relative_input` feeds the encoder the
-window minus its last pose; `input_scale` sets network units per metre;
+window minus its last pose, and `relative_anchor` with it puts the last pose
+itself in that window's last frame (all zeros otherwise), so the encoder
+sees the motion relative to the pose and the pose; `input_scale` sets
+network units per metre;
 `activation` 'tanh' replaces the paper's sigmoid; `init` 'xavier' replaces
 the sparse Gaussian one.
 
@@ -121,7 +124,8 @@ class TemporalEncoder(nn.Module):
                  upper_units: int, residual: bool, input_dropout: float,
                  num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
                  activation: str = 'sigmoid', relative_input: bool = False,
-                 residual_gate: bool = False, output_dct_coefficients: int = 0):
+                 residual_gate: bool = False, output_dct_coefficients: int = 0,
+                 relative_anchor: bool = False):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
@@ -137,6 +141,8 @@ class TemporalEncoder(nn.Module):
                              f'{sorted(ACTIVATIONS)}')
         self.act = ACTIVATIONS[activation]  # every hidden layer but the bottleneck
         self.relative_input = relative_input
+        assert relative_input or not relative_anchor, 'relative_anchor needs relative_input'
+        self.relative_anchor = relative_anchor
         self.upper = nn.Linear(bottleneck_units, upper_units)
         # Numbers over time per output coordinate: frames, or the lowest DCT coefficients.
         assert 0 <= output_dct_coefficients <= output_frames, \
@@ -186,6 +192,8 @@ class TemporalEncoder(nn.Module):
         # Residual variant: the decoder predicts offsets from the last pose;
         # with relative_input the encoder sees the window relative to that pose.
         x_in = (x - last) if self.relative_input else x
+        if self.relative_anchor:  # the last frame's row (zeros) carries the pose itself
+            x_in = torch.cat([x_in[:, :-1], last], dim=1)
         x_in = drop_joints(x_in, self.input_dropout) if active else x_in
         feats = self.encode(x_in * self.input_scale)
         feats['upper'] = self.act(self.upper(feats['bottleneck']))

@@ -48,6 +48,7 @@ class CTEConfig:
     input_scale: float = 1.0             # network units per metre, of inputs and outputs
     activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
     relative_input: bool = False         # encoder sees the window minus its last pose
+    relative_anchor: bool = False        # with relative_input: last frame = the pose
 
 
 class CTE(TemporalEncoder):
@@ -58,7 +59,8 @@ class CTE(TemporalEncoder):
                          config.upper_units, config.residual, config.input_dropout,
                          input_scale=config.input_scale, activation=config.activation,
                          relative_input=config.relative_input, residual_gate=config.residual_gate,
-                         output_dct_coefficients=config.output_dct_coefficients)
+                         output_dct_coefficients=config.output_dct_coefficients,
+                         relative_anchor=config.relative_anchor)
         assert all(0 < w <= config.input_frames for w in config.filter_widths), \
             f'filter widths {config.filter_widths} must lie in 1..{config.input_frames}'
         self.config = config

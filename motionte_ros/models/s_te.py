@@ -39,6 +39,7 @@ class STEConfig:
     input_scale: float = 1.0             # network units per metre, of inputs and outputs
     activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
     relative_input: bool = False         # encoder sees the window minus its last pose
+    relative_anchor: bool = False        # with relative_input: last frame = the pose
 
 
 class STE(TemporalEncoder):
@@ -49,7 +50,8 @@ class STE(TemporalEncoder):
                          config.upper_units, config.residual, config.input_dropout,
                          input_scale=config.input_scale, activation=config.activation,
                          relative_input=config.relative_input, residual_gate=config.residual_gate,
-                         output_dct_coefficients=config.output_dct_coefficients)
+                         output_dct_coefficients=config.output_dct_coefficients,
+                         relative_anchor=config.relative_anchor)
         assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)
