@@ -4,7 +4,9 @@
 # Test windows and scoring are LTD's / MSR-GCN's (8 seeded windows per test file,
 # all 38 joints, frames 2 4 8 10 14 25 at the nominal 25 Hz).  The scored frames are
 # the 25 after frame idx + 50 whatever a model observes: MSR-GCN observes the last
-# 10 frames, the models here the last 50 (input_frames per model below).
+# 10 frames, the baselines here the last 50, the encoders 10 (input_frames per model).
+# Each model trains on every window of its own length (observed + 25 frames).
+# Choose recipes on held-out train files, not the test split: add --validate.
 data_root: ''                 # $MOTIONTE_DATA or ../shared/data
 input_frames: 50              # observed window cut for every test window
 output_frames: 25
@@ -25,26 +27,11 @@ models:
     model_config: {blocks: 8}
     train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.1,
             weight_decay: 0.0001, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 180, seed: 0,
-            num_threads: 2}
-  # The package's H-TE, modern variant: residual, Glorot init, tanh, inputs x 10.
-  - label: h_te_residual
-    model: h_te
-    model_config: {residual: true, init: xavier, activation: tanh, input_scale: 10.0}
-    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
-            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 180, seed: 0,
-            num_threads: 2}
-  # The same, observing only the 10 frames MSR-GCN observes.
-  - label: h_te_residual_in10
-    model: h_te
-    input_frames: 10
-    model_config: {residual: true, init: xavier, activation: tanh, input_scale: 10.0}
-    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
-            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
-            num_threads: 2}
-  # That, with the gated residual and the DCT output head (the 10 lowest of 25 frequencies).
+            velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
+            time_budget_s: 180, seed: 0, num_threads: 2}
+  # The package's H-TE with the gated residual and the DCT output head (the 10 lowest of 25
+  # frequencies), observing the 10 frames MSR-GCN observes; squared-error loss (the best
+  # encoder until 2026-12-15 evening).
   - label: h_te_dct_in10
     model: h_te
     input_frames: 10
@@ -54,3 +41,16 @@ models:
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
             velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
             num_threads: 2}
+  # Chosen on the validation split (--validate; docs/benchmarks.md): the encoder sees the
+  # window relative to its last pose, layers twice the default widths, per-frame outputs,
+  # and the loss is each joint's distance (the scored error) instead of its square.
+  - label: h_te_rel_in10
+    model: h_te
+    input_frames: 10
+    model_config: {residual: true, residual_gate: true, relative_input: true,
+                   joint_units: 40, limb_units: 120, node_units: 200, body_units: 600,
+                   upper_units: 600, init: xavier, activation: tanh, input_scale: 10.0}
+    train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
+            weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
+            time_budget_s: 180, seed: 0, num_threads: 2}

@@ -1,6 +1,7 @@
 # Train C-TE with the named 'modern' recipe: Glorot init, tanh units, a gated residual to the
-# last input frame, a DCT output head (the 20 lowest temporal frequencies), Adam with cosine
-# decay over batches of 100, a velocity term in the loss and yaw/mirror augmentation; it
+# last input frame, an encoder that sees the motion relative to that pose and the pose, a DCT
+# output head (the 20 lowest temporal frequencies), Adam with cosine decay over batches of
+# 100, a loss of joint distances with a velocity term, and yaw/mirror augmentation; it
 # observes the last 10 frames (0.17 s; the paper: 100), which validates best (docs/models.md).
 #   motionte train --config config/train_c_te_modern.yaml --json out/train_c_te_modern.json
 model: c_te
@@ -12,7 +13,8 @@ model_config:
   residual: true          # predict offsets from the last observed pose
   residual_gate: true     # learn the weight of the last pose in each output number (from 1)
   output_dct_coefficients: 20  # predict the 20 lowest DCT coefficients of each coordinate
-  relative_input: false   # the encoder sees the absolute window (true: minus its last pose)
+  relative_input: true    # the encoder sees the window minus its last pose ...
+  relative_anchor: true   # ... and that pose itself in the last frame (docs/models.md)
   input_scale: 10.0       # decimetres inside the network
   activation: tanh        # zero-centred hidden units (sigmoid: the paper)
 data:
@@ -31,6 +33,7 @@ augment_mirror: true    # left <-> right mirrored windows
 input_dropout_start: 0.1
 input_dropout_end: 0.3
 velocity_loss_weight: 1.0
+loss_norm: euclidean     # each joint's distance (the MPJPE the benchmarks score), not squared
 max_val_windows: 2000
 classifier_epochs: 30
 time_budget_s: 400       # safety stop on a busy machine (after the epoch that passes it)

@@ -22,6 +22,7 @@ input_dropout_start: 0.0  # siMLPe uses no input dropout
 input_dropout_end: 0.0
 velocity_loss_weight: 1.0 # siMLPe's velocity term
 loss_reduction: mean
+loss_norm: euclidean      # siMLPe's loss: the mean joint distance (and of velocities)
 max_val_windows: 144      # the whole validation split
 time_budget_s: 900         # safety stop on a busy machine (after the epoch that passes it)
 classifier_epochs: 0      # a baseline: no action classifier
