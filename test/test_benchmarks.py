@@ -147,6 +147,9 @@ def test_fit_reads_the_recipe_and_rejects_fixed_joint_models():
         native.fit(ModelSpec(model='s_te'), windows, 10, 25, joint_set, progress=False)
     with pytest.raises(ValueError, match='unknown keys'):
         native.fit(ModelSpec(model='gru', train={'epoch': 3}), windows, 10, 25, joint_set)
+    with pytest.raises(ValueError, match='without augmentation'):
+        native.fit(ModelSpec(model='gru', train={'augment_mirror': True}), windows, 10, 25,
+                   joint_set)
 
 
 def test_learning_rate_schedule_spans_the_time_budget():

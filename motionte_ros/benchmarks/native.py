@@ -188,6 +188,9 @@ def fit(spec: ModelSpec, windows_mm: np.ndarray, input_frames: int, output_frame
     assert windows_mm.ndim == 4 and windows_mm.shape[1] == input_frames + output_frames, \
         f'expected (N, {input_frames + output_frames}, J, 3) windows, got {windows_mm.shape}'
     tc = train_config_of(spec)
+    if tc.augment_yaw or tc.augment_mirror:
+        raise ValueError(f'{spec.name}: the benchmarks train without augmentation '
+                         '(augment_yaw and augment_mirror work on the standard body)')
     cpu.use_cpu(tc.num_threads)
     torch.manual_seed(tc.seed)
     mean_mm = windows_mm.reshape(-1, windows_mm.shape[2], 3).mean(axis=0)  # (J, 3)
