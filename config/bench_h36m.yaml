@@ -27,15 +27,20 @@ models:
     model_config: {blocks: 8}
     train: {epochs: 20, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.1,
             weight_decay: 0.0001, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 600, seed: 0,
-            num_threads: 2}
-  - label: h_te_residual
+            velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
+            time_budget_s: 600, seed: 0, num_threads: 2}
+  # The H-TE recipe chosen on the CMU benchmark's validation split (config/bench_cmu.yaml,
+  # docs/benchmarks.md), observing the 10 frames MSR-GCN observes; not tuned on H3.6M.
+  - label: h_te_rel_in10
     model: h_te
-    model_config: {residual: true, init: xavier, activation: tanh, input_scale: 10.0}
+    input_frames: 10
+    model_config: {residual: true, residual_gate: true, relative_input: true,
+                   joint_units: 40, limb_units: 120, node_units: 200, body_units: 600,
+                   upper_units: 600, init: xavier, activation: tanh, input_scale: 10.0}
     train: {epochs: 20, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 600, seed: 0,
-            num_threads: 2}
+            velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
+            time_budget_s: 600, seed: 0, num_threads: 2}
 # Cross-dataset test (the paper's): CMU-trained standard-body checkpoints on all subjects.
 cross_checkpoints: []
 cross_subjects: [S1, S5, S6, S7, S8, S9, S11]
