@@ -54,6 +54,7 @@ finetune:                       # H-TE-F: motionte represent finetune --output m
   max_train_windows: 6000
   batch_size: 200
   lr: 0.0005
+  loss_norm: euclidean           # the shipped model's training loss
   time_budget_s: 180
   windows_per_action: 500
   seed: 0
@@ -68,6 +69,7 @@ finetune_limb_dropout:          # --section finetune_limb_dropout: every action,
   max_train_windows: 6000
   batch_size: 200
   lr: 0.0005
+  loss_norm: euclidean           # the shipped model's training loss
   time_budget_s: 180
   windows_per_action: 500
   seed: 0
@@ -92,6 +94,7 @@ finetune_all:                   # --section finetune_all: the control for limb d
   max_train_windows: 6000
   batch_size: 200
   lr: 0.0005
+  loss_norm: euclidean           # the shipped model's training loss
   time_budget_s: 180
   windows_per_action: 500
   seed: 0

@@ -251,6 +251,15 @@ def test_finetune_reports_before_after_and_writes_a_checkpoint(tiny, windows, tm
     with pytest.raises(ValueError, match='unknown action'):
         finetune.run(tiny, finetune.FinetuneConfig(action='boxing'), train_windows=windows,
                      test_windows=windows, fps=FPS)
+    # The loss norm reaches the training loss: joint distances train a different model.
+    results = {}
+    for norm in ('squared', 'euclidean'):
+        tuned_config = finetune.FinetuneConfig(action='walking', epochs=1, batch_size=16,
+                                               lr=3e-3, windows_per_action=0, num_threads=1,
+                                               loss_norm=norm)
+        results[norm] = finetune.run(tiny, tuned_config, train_windows=windows,
+                                     test_windows=windows, fps=FPS)['action']['after']
+    assert results['squared'] != results['euclidean']
 
 
 # ------------------------------------------------------------- calibration

@@ -57,6 +57,7 @@ class FinetuneConfig:
     batch_size: int = 200                # windows per step
     lr: float = 3e-4                     # Adam learning rate
     velocity_loss_weight: float = 0.0    # as train.py
+    loss_norm: str = 'squared'           # as train.py: the recipe the checkpoint was trained with
     time_budget_s: float = 240.0         # stop after the epoch that passes this time (0: none)
     windows_per_action: int = 500        # seeded test windows per action scored
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
@@ -98,7 +99,8 @@ def finetune_model(model, windows, indices: np.ndarray, config: FinetuneConfig):
             x = torch.from_numpy(x[:, -model.input_frames:])  # (b, T_in, J, 3)
             y = torch.from_numpy(y)
             pred = model(drop_limbs(x, config.limb_dropout, gen))
-            loss = prediction_loss(pred, y, x[:, -1:], config.velocity_loss_weight)
+            loss = prediction_loss(pred, y, x[:, -1:], config.velocity_loss_weight,
+                                   norm=config.loss_norm)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
