@@ -21,7 +21,7 @@ data:
   input_frames: 10
   output_frames: 100
   stride_frames: 2        # five times as many training windows as the default 10
-epochs: 25
+epochs: 60               # validation keeps improving to about epoch 55 (docs/models.md)
 batch_size: 100          # the paper: 300-500; 4x the steps per epoch
 optimizer: adam
 lr: 0.001
@@ -35,7 +35,7 @@ velocity_loss_weight: 1.0
 loss_norm: euclidean     # each joint's distance (the MPJPE the benchmarks score), not squared
 max_val_windows: 2000
 classifier_epochs: 30
-time_budget_s: 400       # safety stop on a busy machine (after the epoch that passes it)
+time_budget_s: 900       # safety stop on a busy machine (after the epoch that passes it)
 seed: 0
 num_threads: 2
 output: out/s_te_cmu_modern.pt
