@@ -157,11 +157,9 @@ def load_windows(config: CMUBenchmarkConfig
     used = list(CMU_JOINTS.used)
     train_files = list_files(root, 'train')
     scored_files = list_files(root, 'test')
-    held_out: Dict[str, List[Path]] = {}
-    if config.validate:
-        held_out = {a: p[-1:] for a, p in train_files.items() if len(p) >= 2}
-        train_files = {a: p[:-1] if a in held_out else p for a, p in train_files.items()}
-        scored_files = held_out
+    if config.validate:  # each action's last train file, where it has two or more
+        scored_files = {a: p[-1:] for a, p in train_files.items() if len(p) >= 2}
+        train_files = {a: p[:-1] if a in scored_files else p for a, p in train_files.items()}
     train, files = [], {'train': {}, 'test': {}}
     for action, action_paths in train_files.items():
         files['train'][action] = [p.name for p in action_paths]

@@ -334,13 +334,16 @@ def train_and_score(specs: Sequence[ModelSpec], train_sequences_mm: Sequence[np.
     labels = [s.name for s in specs]
     assert len(set(labels)) == len(labels), f'model labels must be unique, got {labels}'
     trained, training, windows_by_length = {}, {}, {}
-    for spec in specs:
-        observed = spec.input_frames or input_frames
-        length = observed + output_frames
+
+    def windows_of(length: int) -> np.ndarray:  # cut once per length
         if length not in windows_by_length:
             windows_by_length[length] = training_windows(train_sequences_mm, length,
                                                          train_stride_frames)
-        windows = windows_by_length[length]
+        return windows_by_length[length]
+
+    for spec in specs:
+        observed = spec.input_frames or input_frames
+        windows = windows_of(observed + output_frames)
         entry = fit(spec, windows, observed, output_frames, joint_set, progress)
         trained[spec.name] = entry
         training[spec.name] = {'model': spec.model, 'model_config': _model_config(entry),
@@ -354,8 +357,7 @@ def train_and_score(specs: Sequence[ModelSpec], train_sequences_mm: Sequence[np.
             save_model(Path(save_dir) / f'{spec.name}.pt', spec, entry, joint_set)
     results = score(trained, test_windows_mm, input_frames, joint_set, fps, horizons_ms)
     results['training'] = training
-    results['train_windows'] = int(len(training_windows(
-        train_sequences_mm, input_frames + output_frames, train_stride_frames)))
+    results['train_windows'] = int(len(windows_of(input_frames + output_frames)))
     return results
 
 
