@@ -282,6 +282,26 @@ def test_relative_anchor_gives_the_encoder_the_pose_and_the_motion(name):
         registry.build(name, {**SMALL[name], 'relative_anchor': True})
 
 
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_anchor_scale_sets_the_anchored_poses_own_units(name):
+    torch.manual_seed(0)
+    relative = {**SMALL[name], 'residual': True, 'relative_input': True, 'input_scale': 10.0}
+    model = registry.build(name, {**relative, 'relative_anchor': True,
+                                  'anchor_scale': 2.0}).eval()
+    x = _x()
+    # An absolute model with the same weights fed the relative window whose last
+    # frame is the pose at 2 / 10 of its size sees what the model sees.
+    plain = registry.build(name, {**SMALL[name], 'residual': True,
+                                  'input_scale': 10.0}).eval()
+    plain.load_state_dict(model.state_dict())
+    last = x[:, -1:]
+    window = torch.cat([(x - last)[:, :-1], 0.2 * last], dim=1)
+    torch.testing.assert_close(model.features(x)['bottleneck'],
+                               plain.features(window)['bottleneck'])
+    with pytest.raises(AssertionError, match='anchor_scale needs relative_anchor'):
+        registry.build(name, {**relative, 'anchor_scale': 2.0})
+
+
 def test_unknown_activation_raises():
     with pytest.raises(ValueError, match='unknown activation'):
         registry.build('s_te', {**SMALL['s_te'], 'activation': 'relu6'})

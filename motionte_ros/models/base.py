@@ -32,8 +32,10 @@ by the inverse DCT: the forecast is smooth and the output layer, most of
 the weights, is K / T_out its size; `relative_input` feeds the encoder the
 window minus its last pose, and `relative_anchor` with it puts the last pose
 itself in that window's last frame (all zeros otherwise), so the encoder
-sees the motion relative to the pose and the pose; `input_scale` sets
-network units per metre;
+sees the motion relative to the pose and the pose (`anchor_scale`: that
+pose's own network units per metre, since it spans metres where the motion
+of a few frames spans centimetres); `input_scale` sets network units per
+metre;
 `activation` 'tanh' replaces the paper's sigmoid; `init` 'xavier' replaces
 the sparse Gaussian one.
 
@@ -125,7 +127,7 @@ class TemporalEncoder(nn.Module):
                  num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
                  activation: str = 'sigmoid', relative_input: bool = False,
                  residual_gate: bool = False, output_dct_coefficients: int = 0,
-                 relative_anchor: bool = False):
+                 relative_anchor: bool = False, anchor_scale: float = 0.0):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
@@ -143,6 +145,10 @@ class TemporalEncoder(nn.Module):
         self.relative_input = relative_input
         assert relative_input or not relative_anchor, 'relative_anchor needs relative_input'
         self.relative_anchor = relative_anchor
+        assert anchor_scale >= 0 and (relative_anchor or not anchor_scale), \
+            'anchor_scale needs relative_anchor and must be >= 0'
+        # The anchored pose's weight before input_scale: its own units per metre.
+        self.anchor_weight = anchor_scale / input_scale if anchor_scale else 1.0
         self.upper = nn.Linear(bottleneck_units, upper_units)
         # Numbers over time per output coordinate: frames, or the lowest DCT coefficients.
         assert 0 <= output_dct_coefficients <= output_frames, \
@@ -193,7 +199,7 @@ class TemporalEncoder(nn.Module):
         # with relative_input the encoder sees the window relative to that pose.
         x_in = (x - last) if self.relative_input else x
         if self.relative_anchor:  # the last frame's row (zeros) carries the pose itself
-            x_in = torch.cat([x_in[:, :-1], last], dim=1)
+            x_in = torch.cat([x_in[:, :-1], last * self.anchor_weight], dim=1)
         x_in = drop_joints(x_in, self.input_dropout) if active else x_in
         feats = self.encode(x_in * self.input_scale)
         feats['upper'] = self.act(self.upper(feats['bottleneck']))

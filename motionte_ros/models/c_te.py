@@ -49,6 +49,7 @@ class CTEConfig:
     activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
     relative_input: bool = False         # encoder sees the window minus its last pose
     relative_anchor: bool = False        # with relative_input: last frame = the pose
+    anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
 
 
 class CTE(TemporalEncoder):
@@ -60,7 +61,8 @@ class CTE(TemporalEncoder):
                          input_scale=config.input_scale, activation=config.activation,
                          relative_input=config.relative_input, residual_gate=config.residual_gate,
                          output_dct_coefficients=config.output_dct_coefficients,
-                         relative_anchor=config.relative_anchor)
+                         relative_anchor=config.relative_anchor,
+                         anchor_scale=config.anchor_scale)
         assert all(0 < w <= config.input_frames for w in config.filter_widths), \
             f'filter widths {config.filter_widths} must lie in 1..{config.input_frames}'
         self.config = config

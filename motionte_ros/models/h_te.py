@@ -62,6 +62,7 @@ class HTEConfig:
     activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
     relative_input: bool = False         # encoder sees the window minus its last pose
     relative_anchor: bool = False        # with relative_input: last frame = the pose
+    anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
     # Another body (a benchmark's native joint set, e.g. benchmarks/cmu_benchmark.py):
     # its joint count and the joint indices of trunk, left arm, right arm, left leg,
     # right leg in that order.  () = the standard body's skeleton.LIMBS.
@@ -92,7 +93,8 @@ class HTE(TemporalEncoder):
                          config.num_joints, config.input_scale, config.activation,
                          config.relative_input, residual_gate=config.residual_gate,
                          output_dct_coefficients=config.output_dct_coefficients,
-                         relative_anchor=config.relative_anchor)
+                         relative_anchor=config.relative_anchor,
+                         anchor_scale=config.anchor_scale)
         assert sorted(_LIMB_ORDER) == sorted(skeleton.LIMB_NAMES), \
             f'H-TE expects limbs {_LIMB_ORDER}, skeleton has {skeleton.LIMB_NAMES}'
         self.config = config

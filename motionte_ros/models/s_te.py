@@ -40,6 +40,7 @@ class STEConfig:
     activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
     relative_input: bool = False         # encoder sees the window minus its last pose
     relative_anchor: bool = False        # with relative_input: last frame = the pose
+    anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
 
 
 class STE(TemporalEncoder):
@@ -51,7 +52,8 @@ class STE(TemporalEncoder):
                          input_scale=config.input_scale, activation=config.activation,
                          relative_input=config.relative_input, residual_gate=config.residual_gate,
                          output_dct_coefficients=config.output_dct_coefficients,
-                         relative_anchor=config.relative_anchor)
+                         relative_anchor=config.relative_anchor,
+                         anchor_scale=config.anchor_scale)
         assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)
