@@ -17,10 +17,12 @@ Time of one `Predictor.step` for 1 and 10 bodies, without ROS: resampling, model
 
     python bench/bench_predictor_step.py [--model PATH] --json out/bench_predictor_step.json
 
-Every body gets one new frame at 30 Hz before each step, as from a tracker;
-the step's caches stay warm (a tight loop), so this is the pure core's own
-cost, not the node's latency (bench/bench_latency.py).  Classification and
-bottleneck features are on, as in the node's defaults; one torch thread.
+Every body gets one new frame at 30 Hz before each step, as from a tracker.
+Each case runs twice: as a tight loop (warm caches: the pure core's own
+cost) and with the process asleep for --idle-ms before each frame, as the
+node sleeps between frames, which is what the node's inference sees.  Not
+the node's latency (bench/bench_latency.py).  Classification and bottleneck
+features are on, as in the node's defaults; one torch thread.
 """
 
 import argparse
@@ -36,7 +38,7 @@ import numpy as np
 NS_PER_FRAME = 33_333_333  # 30 Hz
 
 
-def time_steps(loaded, bodies: int, steps: int) -> dict:
+def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0) -> dict:
     """Return the median and p90 ms of `steps` steps of `bodies` bodies after a full window."""
     predictor = Predictor(loaded, PredictorConfig(classify=loaded.classifier is not None,
                                                   feature_layers=('bottleneck',)))
@@ -45,6 +47,8 @@ def time_steps(loaded, bodies: int, steps: int) -> dict:
     stamp_ns = 1_700_000_000_000_000_000
     times_s, inference_s = [], []
     for i in range(60 + steps):  # 2 s of warm-up fills every window
+        if idle_s and i >= 60:
+            time.sleep(idle_s)
         stamp_ns += NS_PER_FRAME
         for b in range(bodies):
             pose = poses[b] + 0.05 * np.sin(0.2 * i + b)
@@ -57,7 +61,7 @@ def time_steps(loaded, bodies: int, steps: int) -> dict:
             times_s.append(time.perf_counter() - start)
             inference_s.append(predictor.last_inference_s)
     ordered = sorted(times_s)
-    return {'bodies': bodies, 'steps': steps,
+    return {'bodies': bodies, 'steps': steps, 'idle_ms': 1e3 * idle_s,
             'step_ms_median': 1e3 * statistics.median(times_s),
             'step_ms_p90': 1e3 * ordered[int(0.9 * len(ordered))],
             'inference_ms_median': 1e3 * statistics.median(inference_s)}
@@ -68,6 +72,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--model', default='', help='checkpoint (default: the shipped one)')
     parser.add_argument('--steps', type=int, default=300, help='timed steps per case')
+    parser.add_argument('--idle-ms', type=float, default=16.7,
+                        help='sleep before each frame in the second run of each case')
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(1)
@@ -76,12 +82,13 @@ def main(argv=None) -> int:
         print('no shipped model: pass --model PATH', file=sys.stderr)
         return 1
     loaded = checkpoint.load(path)
-    rows = [time_steps(loaded, bodies, args.steps) for bodies in (1, 10)]
-    print(f'model: {path}, 1 torch thread, warm caches')
-    print(f"{'bodies':>6} {'step ms':>8} {'p90 ms':>7} {'of it inference ms':>19}")
+    rows = [time_steps(loaded, bodies, args.steps, idle_ms / 1e3)
+            for bodies in (1, 10) for idle_ms in (0.0, args.idle_ms)]
+    print(f'model: {path}, 1 torch thread; idle: ms asleep before each frame (0: warm caches)')
+    print(f"{'bodies':>6} {'idle ms':>7} {'step ms':>8} {'p90 ms':>7} {'of it inference ms':>19}")
     for r in rows:
-        print(f"{r['bodies']:6d} {r['step_ms_median']:8.3f} {r['step_ms_p90']:7.3f} "
-              f"{r['inference_ms_median']:19.3f}")
+        print(f"{r['bodies']:6d} {r['idle_ms']:7.1f} {r['step_ms_median']:8.3f} "
+              f"{r['step_ms_p90']:7.3f} {r['inference_ms_median']:19.3f}")
     if args.json:
         write_json(args.json, {'model': str(path), 'results': rows})
     return 0
