@@ -31,10 +31,11 @@ models:
             time_budget_s: 600, seed: 0, num_threads: 2}
   # The H-TE recipe chosen on the CMU benchmark's validation split (config/bench_cmu.yaml,
   # docs/benchmarks.md), observing the 10 frames MSR-GCN observes; not tuned on H3.6M.
-  - label: h_te_rel_in10
+  - label: h_te_anchor_in10
     model: h_te
     input_frames: 10
     model_config: {residual: true, residual_gate: true, relative_input: true,
+                   relative_anchor: true, anchor_scale: 1.0,
                    joint_units: 40, limb_units: 120, node_units: 200, body_units: 600,
                    upper_units: 600, init: xavier, activation: tanh, input_scale: 10.0}
     train: {epochs: 20, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
