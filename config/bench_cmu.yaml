@@ -8,7 +8,7 @@
 # Each model trains on every window of its own length (observed + 25 frames).
 # Choose recipes on held-out train files, not the test split: add --validate.
 # Every model trains all its epochs on the 2-core CPU here (time_budget_s is a safety
-# stop; the baselines had 180 s until 2026-12-18, which cut them at 11-22 of 30).
+# stop; the baselines had 180 s until 2026-12-18, which cut them at 12-22 of 30).
 data_root: ''                 # $MOTIONTE_DATA or ../shared/data
 input_frames: 50              # observed window cut for every test window
 output_frames: 25
