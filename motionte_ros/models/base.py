@@ -33,9 +33,8 @@ the weights, is K / T_out its size; `relative_input` feeds the encoder the
 window minus its last pose, and `relative_anchor` with it puts the last pose
 itself in that window's last frame (all zeros otherwise), so the encoder
 sees the motion relative to the pose and the pose (`anchor_scale`: that
-pose's own network units per metre, since it spans metres where the motion
-of a few frames spans centimetres); `input_scale` sets network units per
-metre;
+pose's own network units per metre, since it is far larger than the motion
+of a few frames); `input_scale` sets network units per metre;
 `activation` 'tanh' replaces the paper's sigmoid; `init` 'xavier' replaces
 the sparse Gaussian one.
 
