@@ -7,8 +7,9 @@
 # 10 frames, the baselines here the last 50, the encoders 10 (input_frames per model).
 # Each model trains on every window of its own length (observed + 25 frames).
 # Choose recipes on held-out train files, not the test split: add --validate.
-# Every model trains all its epochs on the 2-core CPU here (time_budget_s is a safety
-# stop; the baselines had 180 s until 2026-12-18, which cut them at 12-22 of 30).
+# Every model trains all its epochs (time_budget_s, 900 s each, is only a safety stop, so
+# the table does not depend on the host's speed; the baselines had 180 s until 2026-12-18,
+# which cut them at 12-22 of 30 epochs; the encoders need 0.5-1.5 minutes here).
 data_root: ''                 # $MOTIONTE_DATA or ../shared/data
 input_frames: 50              # observed window cut for every test window
 output_frames: 25
@@ -41,7 +42,7 @@ models:
                    init: xavier, activation: tanh, input_scale: 10.0}
     train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
-            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 120, seed: 0,
+            velocity_loss_weight: 1.0, loss_reduction: mean, time_budget_s: 900, seed: 0,
             num_threads: 2}
   # Chosen on the validation split (--validate; docs/benchmarks.md): the encoder sees the
   # window relative to its last pose, layers twice the default widths, per-frame outputs,
@@ -56,7 +57,7 @@ models:
     train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
             velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
-            time_budget_s: 180, seed: 0, num_threads: 2}
+            time_budget_s: 900, seed: 0, num_threads: 2}
   # The same with the last pose itself in the relative window's last frame
   # (relative_anchor) at 1 network unit per metre (anchor_scale; the motion gets 10):
   # chosen on the validation split (docs/benchmarks.md, 2026-12-18).
@@ -70,4 +71,4 @@ models:
     train: {epochs: 30, batch_size: 128, optimizer: adam, lr: 0.001, lr_final_fraction: 0.05,
             weight_decay: 0.0, input_dropout_start: 0.0, input_dropout_end: 0.0,
             velocity_loss_weight: 1.0, loss_reduction: mean, loss_norm: euclidean,
-            time_budget_s: 180, seed: 0, num_threads: 2}
+            time_budget_s: 900, seed: 0, num_threads: 2}
