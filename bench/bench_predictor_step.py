@@ -20,7 +20,11 @@ Time of one `Predictor.step` for 1 and 10 bodies, without ROS: resampling, model
 Every body gets one new frame at 30 Hz before each step, as from a tracker.
 Each case runs twice: as a tight loop (warm caches: the pure core's own
 cost) and with the process asleep for --idle-ms before each frame, as the
-node sleeps between frames, which is what the node's inference sees.  Not
+node sleeps between frames, which is what the node's inference sees.  One
+body is also timed asleep and then, before its frame, busy for 2 ms (a
+clock that slows down when idle speeds up again) or running one untimed
+forward pass of the model (which reloads what the sleep lost from the
+caches): which of the two removes the idle penalty tells its cause.  Not
 the node's latency (bench/bench_latency.py).  Classification and bottleneck
 features are on, as in the node's defaults; one torch thread.
 """
@@ -34,12 +38,33 @@ from motionte_ros import checkpoint, cpu, paths, skeleton
 from motionte_ros.config import write_json
 from motionte_ros.predictor import Predictor, PredictorConfig
 import numpy as np
+import torch
 
 NS_PER_FRAME = 33_333_333  # 30 Hz
 
 
-def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0) -> dict:
-    """Return the median and p90 ms of `steps` steps of `bodies` bodies after a full window."""
+def _spin(seconds: float) -> None:
+    """Keep the core busy for `seconds`."""
+    start = time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        pass
+
+
+def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0,
+               after_wake: str = 'nothing') -> dict:
+    """
+    Return the median and p90 ms of `steps` steps of `bodies` bodies after a full window.
+
+    `after_wake` runs after the sleep, before the frame, untimed: 'nothing',
+    'spin 2 ms' or 'one forward pass'.
+    """
+    model = loaded.model
+    blank_window = torch.zeros(1, model.input_frames, model.num_joints, 3)
+    before_frame = {
+        'nothing': lambda: None,
+        'spin 2 ms': lambda: _spin(2e-3),
+        'one forward pass': lambda: model.forward_with_features(blank_window, dropout=False),
+    }[after_wake]
     predictor = Predictor(loaded, PredictorConfig(classify=loaded.classifier is not None,
                                                   feature_layers=('bottleneck',)))
     rng = np.random.default_rng(0)
@@ -49,6 +74,8 @@ def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0) -> dict:
     for i in range(60 + steps):  # 2 s of warm-up fills every window
         if idle_s and i >= 60:
             time.sleep(idle_s)
+            with torch.inference_mode():
+                before_frame()
         stamp_ns += NS_PER_FRAME
         for b in range(bodies):
             pose = poses[b] + 0.05 * np.sin(0.2 * i + b)
@@ -61,7 +88,7 @@ def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0) -> dict:
             times_s.append(time.perf_counter() - start)
             inference_s.append(predictor.last_inference_s)
     ordered = sorted(times_s)
-    return {'bodies': bodies, 'steps': steps, 'idle_ms': 1e3 * idle_s,
+    return {'bodies': bodies, 'steps': steps, 'idle_ms': 1e3 * idle_s, 'after_wake': after_wake,
             'step_ms_median': 1e3 * statistics.median(times_s),
             'step_ms_p90': 1e3 * ordered[int(0.9 * len(ordered))],
             'inference_ms_median': 1e3 * statistics.median(inference_s)}
@@ -84,11 +111,16 @@ def main(argv=None) -> int:
     loaded = checkpoint.load(path)
     rows = [time_steps(loaded, bodies, args.steps, idle_ms / 1e3)
             for bodies in (1, 10) for idle_ms in (0.0, args.idle_ms)]
+    if args.idle_ms:
+        rows += [time_steps(loaded, 1, args.steps, args.idle_ms / 1e3, after_wake)
+                 for after_wake in ('spin 2 ms', 'one forward pass')]
     print(f'model: {path}, 1 torch thread; idle: ms asleep before each frame (0: warm caches)')
-    print(f"{'bodies':>6} {'idle ms':>7} {'step ms':>8} {'p90 ms':>7} {'of it inference ms':>19}")
+    print(f"{'bodies':>6} {'idle ms':>7} {'then, untimed':>16} {'step ms':>8} {'p90 ms':>7} "
+          f"{'of it inference ms':>19}")
     for r in rows:
-        print(f"{r['bodies']:6d} {r['idle_ms']:7.1f} {r['step_ms_median']:8.3f} "
-              f"{r['step_ms_p90']:7.3f} {r['inference_ms_median']:19.3f}")
+        print(f"{r['bodies']:6d} {r['idle_ms']:7.1f} {r['after_wake']:>16} "
+              f"{r['step_ms_median']:8.3f} {r['step_ms_p90']:7.3f} "
+              f"{r['inference_ms_median']:19.3f}")
     if args.json:
         write_json(args.json, {'model': str(path), 'results': rows})
     return 0
