@@ -198,8 +198,7 @@ class TemporalEncoder(nn.Module):
         # with relative_input the encoder sees the window relative to that pose.
         x_in = (x - last) if self.relative_input else x
         if self.relative_anchor:  # the last frame's row (zeros) carries the pose itself
-            anchor = last * self.anchor_weight if self.anchor_weight != 1.0 else last
-            x_in = torch.cat([x_in[:, :-1], anchor], dim=1)
+            x_in = torch.cat([x_in[:, :-1], last * self.anchor_weight], dim=1)
         x_in = drop_joints(x_in, self.input_dropout) if active else x_in
         feats = self.encode(x_in * self.input_scale)
         feats['upper'] = self.act(self.upper(feats['bottleneck']))
