@@ -78,10 +78,9 @@ def test_fixture_amc_and_bvh_agree_on_the_standard_body():
 def test_all_shared_amc_bvh_pairs_agree_within_1_mm():
     cmu = shared_cmu()
     pairs = amc_bvh_pairs(cmu)
-    assert len(pairs) == 19
+    assert len(pairs) == 27
     for amc_path, bvh_path, extra in pairs:
-        asf = cmu / 'asfamc' / '07' / '07.asf' if amc_path.parent.name == '03' else None
-        amc_rec, motion = _read_pair(amc_path, bvh_path, extra, asf)
+        amc_rec, motion = _read_pair(amc_path, bvh_path, extra, None)  # each subject's own ASF
         bvh_positions = bvh.retargeted_positions(motion)
         error_m = np.linalg.norm(amc_rec.positions_m - bvh_positions, axis=-1).max()
         assert error_m < 1e-3, f'{amc_path.name}: {error_m * 1000:.3f} mm'

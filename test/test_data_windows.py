@@ -179,7 +179,7 @@ def test_default_splits_on_the_shared_data(tmp_path):
         splits_of.setdefault(d['name'][4:].split('_')[0], set()).add(d['split'])
     assert all(len(s) == 1 for s in splits_of.values()), splits_of
     assert len({r.name for r in ds.recordings}) == len(ds.recordings)  # deduplicated
-    assert len(ds.meta['duplicates_skipped']) == 19
+    assert len(ds.meta['duplicates_skipped']) == 27
     test_actions = {r.action for r in ds.recordings if r.split == 'test'}
     test_actions |= {d['action'] for d in ds.meta['dropped'] if d['split'] == 'test'}
     assert {'walking', 'running', 'jumping', 'dancing'} <= test_actions
