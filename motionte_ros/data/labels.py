@@ -31,18 +31,26 @@ CLASS_NAMES: Tuple[str, ...] = (
 )
 OTHER = 'other'
 
-# Checked in order: the first pattern found in a CMU description wins, so
-# 'run, leap' is running and 'jump, balance' is jumping.
+# The leading motion of a description decides: of all the patterns found in
+# a CMU description, the one that starts first wins ('dance - cartwheel-like
+# start' is dancing, 'walk, jump' walking, 'playground - climb, jump down'
+# other).  Motions outside the classes are patterns too, so a trial that starts
+# with one is OTHER however it goes on.  Where two patterns start at the same
+# character, the one listed first wins ('basketball signals' before
+# 'basketball').
 _CMU_DESCRIPTION_RULES: Tuple[Tuple[str, str], ...] = (
     (r'cartwheel', 'cartwheel'),
-    (r'\bdance\b|arabesque|pirouette|jete', 'dancing'),
-    (r'\brun\b|\bjog', 'running'),
-    (r'\bjump|\bhop\b|\bleap', 'jumping'),
+    (r'dance|arabesque|pirouette|\bjete', 'dancing'),
+    (r'\brun(s|ning)?\b|\bjog', 'running'),
+    (r'\bjump|\bhop(s|ping)?\b|\bleap', 'jumping'),
     (r'\bwalk', 'walking'),
+    (r'basketball signal', 'basketball_signal'),
     (r'basketball', 'basketball'),
     (r'soccer', 'soccer'),
-    (r'wash ?window', 'washwindow'),
-    (r'directing traffic', 'directing_traffic'),
+    (r'\b(wash|washing|clean|cleaning|wipe|wiping) ?windows?', 'washwindow'),
+    (r'\bdirect(ing)? traffic', 'directing_traffic'),
+    (r'\bclimb|\bpunch|\bkick|\bboxing|sword|\bbalance|\bbend|\bsquat|\byawn'
+     r'|\bfists? up|\bstatic\b', OTHER),
 )
 
 _EXPMAP_FOLDERS = {
@@ -63,12 +71,10 @@ _DEEPMIMIC_CLIPS = {
 def action_from_cmu_description(description: str) -> str:
     """Map a CMU trial description (e.g. 'run/jog') to a class name or OTHER."""
     text = description.lower()
-    if text.startswith('static'):
-        return OTHER
-    for pattern, action in _CMU_DESCRIPTION_RULES:
-        if re.search(pattern, text):
-            return action
-    return OTHER
+    found = [(match.start(), order, action)
+             for order, (pattern, action) in enumerate(_CMU_DESCRIPTION_RULES)
+             for match in [re.search(pattern, text)] if match]
+    return min(found)[2] if found else OTHER
 
 
 def action_from_expmap_folder(folder: str) -> str:
