@@ -17,6 +17,7 @@
 import json
 import os
 from pathlib import Path
+import shutil
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -122,6 +123,67 @@ def test_cache_is_reused_and_keyed_by_the_config(tmp_path):
     other = build_dataset(_fixture_config(tmp_path, stride_frames=3))
     assert other.fingerprint != first.fingerprint
     assert len(list((tmp_path / 'cache').iterdir())) == 2
+
+
+def _copied_data(tmp_path, name='data'):
+    """Copy the CMU fixtures to tmp_path/name/cmu and return the data root."""
+    root = tmp_path / name
+    shutil.copytree(FIXTURES / 'cmu', root / 'cmu')
+    return root
+
+
+def _edit_index(root, file, column, value):
+    """Set one cell of a copied INDEX.tsv."""
+    index = root / 'cmu' / 'INDEX.tsv'
+    lines = index.read_text().splitlines()
+    header = lines[0].split('\t')
+    for i, line in enumerate(lines[1:], start=1):
+        cells = line.split('\t')
+        if cells[0] == file:
+            cells[header.index(column)] = value
+            lines[i] = '\t'.join(cells)
+    index.write_text('\n'.join(lines) + '\n')
+
+
+def test_an_edited_fps_in_the_index_rebuilds(tmp_path):
+    root = _copied_data(tmp_path)
+    config = _fixture_config(tmp_path, data_root=str(root))
+    first = build_dataset(config)
+    assert first.recordings[0].num_frames == 60  # 120 frames at 120 Hz, resampled to 60
+    _edit_index(root, 'asfamc/07/07_03.amc', 'fps', '60')
+    again = build_dataset(config)
+    assert again.fingerprint != first.fingerprint
+    assert not isinstance(again.frames, np.memmap)  # rebuilt, not loaded
+    assert again.recordings[0].num_frames == 120  # now read as 60 Hz: no resampling
+    assert len(list((tmp_path / 'cache').iterdir())) == 2
+
+
+def test_an_edited_description_or_file_rebuilds(tmp_path):
+    root = _copied_data(tmp_path)
+    config = _fixture_config(tmp_path, data_root=str(root))
+    first = build_dataset(config)
+    _edit_index(root, 'asfamc/07/07_03.amc', 'description', 'jump')
+    relabelled = build_dataset(config)
+    assert relabelled.fingerprint != first.fingerprint
+    assert relabelled.recordings[0].action == 'jumping'
+    # A column that changes neither windows nor labels still counts: the row is hashed.
+    _edit_index(root, 'asfamc/07/07_03.amc', 'notes', 'checked')
+    noted = build_dataset(config)
+    assert noted.fingerprint not in (first.fingerprint, relabelled.fingerprint)
+    # One changed byte in a file read (the skeleton) changes it too.
+    asf = root / 'cmu' / 'asfamc' / '07' / '07.asf'
+    asf.write_bytes(asf.read_bytes().replace(b'length 0.45', b'length 0.46', 1))
+    assert build_dataset(config).fingerprint != noted.fingerprint
+
+
+def test_the_fingerprint_is_the_same_for_a_copy_and_ignores_mtimes(tmp_path):
+    config = _fixture_config(tmp_path)
+    first = build_dataset(config, use_cache=False)
+    copy = _copied_data(tmp_path, 'elsewhere')
+    for path in (copy / 'cmu').rglob('*'):
+        os.utime(path, (1e9, 1e9))
+    moved = build_dataset(_fixture_config(tmp_path, data_root=str(copy)), use_cache=False)
+    assert moved.fingerprint == first.fingerprint
 
 
 def test_short_trial_policies(tmp_path):

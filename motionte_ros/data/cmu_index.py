@@ -66,20 +66,30 @@ def _fps_of(text: str) -> Optional[float]:
         return None
 
 
+def load_index_rows(index_path) -> Dict[str, Dict[str, str]]:
+    """Read INDEX.tsv into {relative file path: the row's columns as written}."""
+    stat = Path(index_path).stat()
+    return _load_index_rows(str(index_path), stat.st_mtime_ns, stat.st_size)
+
+
 @functools.lru_cache(maxsize=8)
+def _load_index_rows(index_path: str, mtime_ns: int, size: int) -> Dict[str, Dict[str, str]]:
+    # Keyed on the file's mtime and size too, so an edited index is read again.
+    with Path(index_path).open(newline='') as f:
+        return {row['file']: dict(row) for row in csv.DictReader(f, delimiter='\t')}
+
+
 def load_index(index_path) -> Dict[str, CmuIndexEntry]:
     """Read INDEX.tsv into {relative file path: entry}."""
-    index_path = Path(index_path)
     entries = {}
-    with index_path.open(newline='') as f:
-        for row in csv.DictReader(f, delimiter='\t'):
-            frames = row.get('frames') or ''
-            entries[row['file']] = CmuIndexEntry(
-                file=row['file'], subject=row.get('subject', ''), trial=row.get('trial', ''),
-                frames=int(frames) if frames.isdigit() else 0,
-                description=row.get('description', ''), file_format=row.get('format', ''),
-                fps=_fps_of(row.get('fps', '')), asf=row.get('asf', ''),
-                valid=row.get('valid', 'True') == 'True', notes=row.get('notes', ''))
+    for file, row in load_index_rows(index_path).items():
+        frames = row.get('frames') or ''
+        entries[file] = CmuIndexEntry(
+            file=file, subject=row.get('subject', ''), trial=row.get('trial', ''),
+            frames=int(frames) if frames.isdigit() else 0,
+            description=row.get('description', ''), file_format=row.get('format', ''),
+            fps=_fps_of(row.get('fps', '')), asf=row.get('asf', ''),
+            valid=row.get('valid', 'True') == 'True', notes=row.get('notes', ''))
     return entries
 
 

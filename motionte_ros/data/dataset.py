@@ -18,8 +18,9 @@ The CMU training data: trials read, resampled, normalised, split and cached.
 `build_dataset(DataConfig(...))` reads every CMU AMC and BVH trial listed in
 INDEX.tsv, keeps one copy of each (subject, trial), resamples to `fps`,
 removes the root and the trial's mean pose, assigns each subject to one
-split and caches the result under `cache_dir`, keyed by a fingerprint of
-the config, the source files and this module's format version.
+split and caches the result under `cache_dir`, keyed by a fingerprint of the config,
+the index rows, the labels, the source files' content and this module's
+format version.
 """
 
 from collections import Counter
@@ -190,19 +191,43 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
     return sources, sorted(skipped)
 
 
-def _fingerprint(config: DataConfig, sources: List[_Source]) -> str:
+def _fingerprint(config: DataConfig, sources: List[_Source], skipped: List[str]) -> str:
+    """
+    Hash everything that changes the windows or their labels.
+
+    The data config (less where the data and cache live), CACHE_VERSION, the
+    INDEX.tsv rows of the trials used and skipped (every column: fps,
+    description, asf, ...), the label each description gets, and the content
+    of every file read.  Paths are relative to the index folder and files are
+    hashed by content, so a clone or a copy of the data has the same
+    fingerprint (checkpoints record it) and an edited file or row has another.
+    """
+    cmu = resolve_data_root(config) / 'cmu'
     digest = hashlib.sha256()
     settings = to_dict(config)
     for key in ('data_root', 'cache_dir'):
         settings.pop(key)
-    digest.update(json.dumps({'config': settings, 'version': CACHE_VERSION},
-                             sort_keys=True).encode())
+    rows = cmu_index.load_index_rows(cmu / cmu_index.INDEX_FILE)
+    used = sorted({s.file.relative_to(cmu).as_posix() for s in sources} | set(skipped))
+    digest.update(json.dumps({
+        'config': settings, 'version': CACHE_VERSION,
+        'index_rows': [rows[name] for name in used],
+        'labels': [labels.action_from_cmu_description(s.description) for s in sources],
+    }, sort_keys=True).encode())
     files = sorted({s.file for s in sources} | {s.asf for s in sources if s.asf})
     for path in files:
-        digest.update(path.name.encode())
-        with path.open('rb') as f:
-            digest.update(hashlib.blake2b(f.read(), digest_size=16).digest())
+        digest.update(path.relative_to(cmu).as_posix().encode())
+        digest.update(_content_hash(path))
     return digest.hexdigest()[:20]
+
+
+def _content_hash(path: Path) -> bytes:
+    """Return a 16-byte hash of a file's bytes, read in 1 MiB blocks."""
+    digest = hashlib.blake2b(digest_size=16)
+    with path.open('rb') as f:
+        for block in iter(lambda: f.read(1 << 20), b''):
+            digest.update(block)
+    return digest.digest()
 
 
 def _split_of(config: DataConfig, subject: str) -> str:
@@ -327,7 +352,7 @@ def build_dataset(config: DataConfig = DataConfig(), progress: bool = False,
                   use_cache: bool = True) -> Dataset:
     """Read, normalise and split the CMU trials, or load them from the cache."""
     sources, skipped = select_sources(config)
-    fingerprint = _fingerprint(config, sources)
+    fingerprint = _fingerprint(config, sources, skipped)
     folder = resolve_cache_dir(config) / f'cmu-{fingerprint}'
     if use_cache and (folder / 'meta.json').is_file():
         meta = json.loads((folder / 'meta.json').read_text())
