@@ -20,4 +20,8 @@
     keep_recorded_stamps: false
     wait_for_subscribers: 0
     bag_topic: ''
+    # For files the CMU index does not know (scripts/demo.sh --fps / --asf):
+    # fps 0 takes the BVH header's Frame Time (AMC: 120 Hz); asf_path '' an
+    # SS.asf beside an .amc file.
+    fps: 0.0
     asf_path: ''

@@ -23,11 +23,12 @@ with `ros2 bag play BAG` (metadata version 8: Jazzy and later).
 
 import argparse
 from pathlib import Path
-import sys
 from typing import Iterable, List, Optional, Sequence
 
 from motionte_ros import paths
-from motionte_ros.data.readers import read_recording
+from motionte_ros.cli import report_user_error, user_errors
+from motionte_ros.data.readers import add_recording_options, describe_rate
+from motionte_ros.data.readers import read_user_recording, recording_options
 from motionte_ros.data.recording import Recording
 from motionte_ros.replay import NS_PER_S, ReplaySchedule, ReplaySettings, SkeletonSample
 from motionte_ros.replay import source_from_recording
@@ -168,19 +169,19 @@ def main(argv=None) -> int:
     export.add_argument('--frame-id', default='world')
     export.add_argument('--start-s', type=float, default=0.0,
                         help='stamp of the first frame, seconds since the epoch')
-    export.add_argument('--fps', type=float, default=0.0,
+    export.add_argument('--publish-fps', type=float, default=0.0,
                         help="resample to this rate (default: the recording's own)")
-    export.add_argument('--asf', default=None, help='ASF skeleton for an .amc file')
+    add_recording_options(export)
     info = commands.add_parser('info', help='summarise the Skeleton messages of a bag')
     info.add_argument('bag')
     args = parser.parse_args(argv)
     try:
         if args.command == 'export':
-            options = {'asf_path': args.asf} if args.asf else {}
-            recording = read_recording(args.recording, **options)
+            recording = read_user_recording(args.recording, recording_options(args))
+            print(f'{args.recording}: {describe_rate(recording)}')
             count = export_recording(recording, args.out, args.format, args.topic, args.body_id,
                                      args.frame_id, int(round(args.start_s * NS_PER_S)),
-                                     args.fps)
+                                     args.publish_fps)
             print(f'wrote {count} Skeleton messages ({recording.name}, '
                   f'{recording.duration_s:.2f} s) to {args.out} [{args.format}] '
                   f'on {args.topic}')
@@ -192,7 +193,6 @@ def main(argv=None) -> int:
                 span = (mine[-1].stamp_ns - mine[0].stamp_ns) / NS_PER_S
                 print(f'{body:>8s} {len(mine):7d} {len(mine[0].joint_names):6d} '
                       f'{span:10.3f}  {mine[0].frame_id}')
-    except (OSError, ValueError) as e:
-        print(f'motionte bag: {e}', file=sys.stderr)
-        return 1
+    except user_errors() as e:
+        return report_user_error('motionte bag', e)
     return 0

@@ -12,7 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The `motionte` command: dispatches to each subcommand's own `main(argv)`."""
+"""
+The `motionte` command: dispatches to each subcommand's own `main(argv)`.
+
+A user's mistake (a wrong path, an empty folder, a file of another format,
+a YAML with unknown keys) ends in one line on stderr naming what to change
+and exit status 2, never a traceback; bugs still show theirs.
+"""
 
 import importlib
 import sys
@@ -41,7 +47,27 @@ def main(argv=None) -> int:
             print(f'  {name:10s} {summary}')
         return 0 if argv and argv[0] in ('-h', '--help') else 2
     module = importlib.import_module(COMMANDS[argv[0]][0])
-    return int(module.main(argv[1:]) or 0)
+    try:
+        return int(module.main(argv[1:]) or 0)
+    except user_errors() as e:
+        return report_user_error(f'motionte {argv[0]}', e)
+
+
+def user_errors() -> tuple:
+    """Return the exception types a user's input raises: files, formats, configs."""
+    import yaml
+    # MotionFileError, CheckpointError and config errors are ValueErrors;
+    # OSError covers missing files and folders, permissions, full disks.
+    return (OSError, ValueError, yaml.YAMLError)
+
+
+def report_user_error(prog: str, error: BaseException) -> int:
+    """Print `prog: message` as one line on stderr and return exit status 2."""
+    message = ' '.join(str(error).split()) or type(error).__name__
+    if isinstance(error, OSError) and error.filename and str(error.filename) not in message:
+        message = f'{error.filename}: {message}'
+    print(f'{prog}: {message}', file=sys.stderr)
+    return 2
 
 
 if __name__ == '__main__':

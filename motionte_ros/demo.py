@@ -37,11 +37,13 @@ import time
 from typing import Dict, List, Optional
 
 from motionte_ros import paths
+from motionte_ros.data.readers import RecordingOptions
 
 NODES = ('predictor_node', 'evaluator_node', 'replay_node')
 CONFIGS = {'predictor_node': 'predict.yaml', 'evaluator_node': 'evaluator.yaml',
            'replay_node': 'replay.yaml'}
-SHOWN = ('error body', 'action body', 'ERROR', 'WARN', 'Traceback', 'cannot start')
+SHOWN = ('error body', 'action body', 'ERROR', 'WARN', 'Traceback', 'cannot start',
+         'frame rate')
 
 
 def _prefixes() -> List[Path]:
@@ -108,11 +110,13 @@ def _short(line: str) -> str:
 
 def start_graph(source: Optional[str], model: Path, out_dir: Path,
                 extra: Optional[Dict[str, List[str]]] = None,
-                show: bool = True) -> Dict[str, _Process]:
+                show: bool = True,
+                recording: RecordingOptions = RecordingOptions()) -> Dict[str, _Process]:
     """
     Start predictor, evaluator and replay (which waits for the other two to subscribe).
 
-    `extra` adds `name:=value` parameter overrides per node (e.g. for bench/soak.py).
+    `extra` adds `name:=value` parameter overrides per node (e.g. for bench/soak.py);
+    `recording` becomes the replay's fps and asf_path parameters.
     """
     config = paths.config_file('predict.yaml').parent
     env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
@@ -121,7 +125,9 @@ def start_graph(source: Optional[str], model: Path, out_dir: Path,
         'predictor_node': [f'model_path:={model}'],
         'evaluator_node': [f'report_path:={out_dir / "report.json"}'],
         'replay_node': ['wait_for_subscribers:=2']
-        + ([f'files:=[{Path(source).resolve()}]'] if source else []),
+        + ([f'files:=[{Path(source).resolve()}]'] if source else [])
+        + ([f'fps:={float(recording.fps)!r}'] if recording.fps > 0 else [])
+        + ([f'asf_path:={Path(recording.asf_path).resolve()}'] if recording.asf_path else []),
     }
     for node, values in (extra or {}).items():
         overrides[node] += values
@@ -139,7 +145,8 @@ def start_graph(source: Optional[str], model: Path, out_dir: Path,
 
 
 def run(source: Optional[str], duration_s: float, out_dir: Path,
-        model: Optional[Path] = None) -> int:
+        model: Optional[Path] = None,
+        recording: RecordingOptions = RecordingOptions()) -> int:
     """Run the graph for `duration_s` of replay; print, stop, check and plot; return 0 if ok."""
     out_dir.mkdir(parents=True, exist_ok=True)
     report_path = out_dir / 'report.json'
@@ -153,7 +160,7 @@ def run(source: Optional[str], duration_s: float, out_dir: Path,
         make_tiny_checkpoint(model)
     print(f'model {model}\nsource {source or "config/replay.yaml files (shipped CMU clip)"}'
           f'\nROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}', flush=True)
-    processes = start_graph(source, Path(model), out_dir)
+    processes = start_graph(source, Path(model), out_dir, recording=recording)
     replay = processes['replay_node']
     started = time.monotonic()
     ok = True
@@ -270,8 +277,31 @@ def plot_report(report: dict, path: Path, panels: int = 6) -> Path:
     return path
 
 
+def check_source(source: Optional[str], recording: RecordingOptions) -> Optional[str]:
+    """
+    Read a motion file as the replay will, before any node starts.
+
+    Returns None if it reads (printing its frame rate and where that came
+    from), else the one-line error, naming --fps or --asf where one helps.
+    A rosbag2 folder or no source (the shipped clip) is left to the replay.
+    """
+    from motionte_ros import bag
+    from motionte_ros.data.readers import describe_rate, read_user_recording
+    if recording.asf_path and not Path(recording.asf_path).is_file():
+        return f'--asf {recording.asf_path} not found'
+    if source is None or bag.is_bag(Path(source)):
+        return None
+    try:
+        read = read_user_recording(source, recording)
+    except (OSError, ValueError) as e:
+        return str(e)
+    print(f'{source}: {read.num_frames} frames, {describe_rate(read)}', flush=True)
+    return None
+
+
 def main(argv=None) -> int:
     """Run the demo: `python -m motionte_ros.demo [RECORDING_OR_BAG] [--duration-s 10]`."""
+    from motionte_ros.data.readers import add_recording_options, recording_options
     parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n')[1])
     parser.add_argument('source', nargs='?', default=None,
                         help='motion file or rosbag2 folder (default: the shipped CMU clip)')
@@ -279,11 +309,20 @@ def main(argv=None) -> int:
     parser.add_argument('--out-dir', type=Path, default=Path('build') / 'demo')
     parser.add_argument('--model', type=Path, default=None,
                         help='checkpoint (default: the shipped model)')
+    add_recording_options(parser)
     args = parser.parse_args(argv)
     if args.source and not Path(args.source).exists():
         print(f'demo: {args.source} not found', file=sys.stderr)
         return 2
-    return run(args.source, args.duration_s, args.out_dir.resolve(), args.model)
+    if args.model and not args.model.is_file():
+        print(f'demo: --model {args.model} not found', file=sys.stderr)
+        return 2
+    recording = recording_options(args)
+    problem = check_source(args.source, recording)
+    if problem:
+        print(f'demo: {problem}', file=sys.stderr)
+        return 2
+    return run(args.source, args.duration_s, args.out_dir.resolve(), args.model, recording)
 
 
 if __name__ == '__main__':

@@ -104,11 +104,20 @@ def score(models: Dict[str, torch.nn.Module], windows, indices: np.ndarray, fps:
 
 
 def load_test_windows(config: EvalConfig, progress: bool = False):
-    """Return the test WindowSet and its fps from the dataset the config describes."""
-    from motionte_ros.data.dataset import build_dataset, DataConfig
+    """Return the test WindowSet, its fps and the data fingerprint the config describes."""
+    windows, fps, fingerprint, _ = _load_split(config, progress)
+    return windows, fps, fingerprint
+
+
+def _load_split(config: EvalConfig, progress: bool = False):
+    """Return load_test_windows' values and the data root and subjects of the split."""
+    from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root
     data_config = from_dict(DataConfig, config.data, where='data')
     ds = build_dataset(data_config, progress=progress)
-    return ds.windows(config.split), float(data_config.fps), ds.fingerprint
+    windows = ds.require_windows(config.split)
+    scored = {'data_root': str(resolve_data_root(data_config)),
+              'subjects': ds.subjects_by_split()[config.split]}
+    return windows, float(data_config.fps), ds.fingerprint, scored
 
 
 class LastFrames(torch.nn.Module):
@@ -139,10 +148,11 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
     """Score checkpoints and the baselines on seeded test windows; return the results."""
     cpu.use_cpu(config.num_threads)
     loaded = [checkpoint.load(p) for p in checkpoint_paths]
-    fingerprint = ''
+    fingerprint, scored = '', {}
     if windows is None:
-        windows, fps, fingerprint = load_test_windows(config, progress)
-    assert fps is not None, 'pass the fps of the windows'
+        windows, fps, fingerprint, scored = _load_split(config, progress)
+    if fps is None:
+        raise ValueError('run(windows=...) needs the fps of the windows')
     input_frames, output_frames = windows.input_frames, windows.output_frames
     models: Dict[str, torch.nn.Module] = {}
     for name in registry.BASELINES:
@@ -157,10 +167,11 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
         models[_unique_label(models, ckpt)] = for_windows(ckpt.model, input_frames)
     checkpoint_labels = list(models)[len(registry.BASELINES):]  # in checkpoint order
     indices = select_windows(windows.labels, config.windows_per_action, config.seed)
-    assert len(indices) > 0, 'no test windows to score'
+    if len(indices) == 0:
+        raise ValueError(f'no {config.split} windows to score')
     results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size)
     counts = Counter(action_name(int(k)) for k in np.asarray(windows.labels)[indices])
-    return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint,
+    return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint, **scored,
             'windows': int(len(indices)), 'windows_per_action': dict(sorted(counts.items())),
             'checkpoints': dict(zip(checkpoint_labels, (str(c.path) for c in loaded))),
             'models': results}
@@ -186,6 +197,9 @@ def format_table(results: Dict[str, Any]) -> str:
     head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
     lines = [f"MPJPE (mm), average over actions, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
+    if results.get('subjects'):
+        lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
+                        f" of {results['data_root']}")
     for name in names:
         avg = results['models'][name]['average']
         lines.append(f'{name:<{width}}' + ''.join(f'{_at(avg, h):8.1f}' for h in horizons))
@@ -206,16 +220,15 @@ def main(argv=None) -> int:
     parser.add_argument('--json', help='write the results to this JSON file')
     parser.add_argument('--png', help='write the error-against-horizon figure here')
     parser.add_argument('--windows-per-action', type=int, help='override the config')
+    parser.add_argument('--data', metavar='DIR',
+                        help="data root holding cmu/INDEX.tsv (default: the config's "
+                             'data_root, else $MOTIONTE_DATA, else ../shared/data)')
+    parser.add_argument('--test-subjects', nargs='+', metavar='SUBJECT',
+                        help="subjects scored, e.g. 16 17 (default: the config's test_subjects)")
     args = parser.parse_args(argv)
     config = load_yaml(EvalConfig, args.config) if args.config else EvalConfig()
-    if args.windows_per_action is not None:
-        config = from_dict(EvalConfig, {**to_dict(config),
-                                        'windows_per_action': args.windows_per_action})
-    try:
-        results = run(args.checkpoint, config, progress=True)
-    except (checkpoint.CheckpointError, ValueError, FileNotFoundError) as e:
-        print(f'motionte evaluate: {e}', file=sys.stderr)
-        return 1
+    config = with_overrides(config, args)
+    results = run(args.checkpoint, config, progress=sys.stderr.isatty())
     print(format_table(results))
     if args.json:
         write_json(args.json, results)
@@ -224,6 +237,27 @@ def main(argv=None) -> int:
         plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},
                                     args.png)
     return 0
+
+
+def with_overrides(config: EvalConfig, args) -> EvalConfig:
+    """Return `config` with --windows-per-action, --data and --test-subjects applied."""
+    values = to_dict(config)
+    data = dict(values['data'])
+    if args.windows_per_action is not None:
+        values['windows_per_action'] = args.windows_per_action
+    if args.data:
+        if not Path(args.data).is_dir():
+            raise FileNotFoundError(f'--data {args.data}: no such folder')
+        data['data_root'] = args.data
+    if args.test_subjects:
+        test = tuple(args.test_subjects)
+        data['test_subjects'] = test
+        # A subject scored is never also validation (DataConfig rejects the overlap).
+        from motionte_ros.data.dataset import DataConfig
+        val = data.get('val_subjects', DataConfig.val_subjects)
+        data['val_subjects'] = tuple(s for s in val if s not in test)
+    values['data'] = data
+    return from_dict(EvalConfig, values)
 
 
 def averages(results: Dict[str, Any]) -> Dict[str, List[float]]:

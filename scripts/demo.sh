@@ -6,7 +6,9 @@
 #   bash scripts/demo.sh                    # the shipped clip
 #   bash scripts/demo.sh path/to/file.bvh   # any recording the data layer reads
 #   bash scripts/demo.sh path/to/bag        # a rosbag2 folder of Skeleton messages
-# Extra options go to motionte_ros.demo (--duration-s, --model, --out-dir).
+#   bash scripts/demo.sh 16_15.bvh --fps 120          # a file the CMU index does not know
+#   bash scripts/demo.sh 16_15.amc --asf 16.asf --fps 120
+# Extra options go to motionte_ros.demo (--duration-s, --model, --out-dir, --fps, --asf).
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bash "$repo/scripts/setup.sh"

@@ -82,8 +82,27 @@ def test_export_writes_every_frame_of_a_recording_at_its_own_times(tmp_path, cap
     assert '517' in capsys.readouterr().out
 
 
+def test_export_of_a_file_outside_the_index_takes_fps_and_asf(tmp_path, capsys):
+    fixtures = REPO / 'test' / 'fixtures' / 'cmu' / 'asfamc' / '07'
+    amc = tmp_path / '16_15.amc'
+    amc.write_bytes((fixtures / '07_03.amc').read_bytes())
+    asf = tmp_path / 'subject.asf'
+    asf.write_bytes((fixtures / '07.asf').read_bytes())
+    out = tmp_path / 'run'
+    assert cli.main(['bag', 'export', str(amc), '--asf', str(asf), '--fps', '60',
+                     '--publish-fps', '30', '--out', str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert 'frame rate 60 Hz from --fps 60' in printed
+    stamps = np.array([s.stamp_ns for s in bag.read_skeleton_bag(out)])
+    # 120 frames at 60 Hz are 2 s; resampled to 30 Hz: 60 frames, 33.3 ms apart.
+    assert len(stamps) == 60
+    np.testing.assert_allclose(np.diff(stamps), 1e9 / 30, atol=1)
+    assert cli.main(['bag', 'export', str(amc), '--out', str(tmp_path / 'x')]) == 2
+    assert capsys.readouterr().err.strip().endswith('pass --asf')
+
+
 def test_bad_inputs_fail_with_a_message(tmp_path, capsys):
-    assert bag.main(['export', str(tmp_path / 'none.bvh'), '--out', str(tmp_path / 'x')]) == 1
+    assert bag.main(['export', str(tmp_path / 'none.bvh'), '--out', str(tmp_path / 'x')]) == 2
     assert 'motionte bag:' in capsys.readouterr().err
     with pytest.raises(ValueError, match='not a rosbag2 folder'):
         bag.read_skeleton_bag(tmp_path)

@@ -235,7 +235,7 @@ def test_cmu_benchmark_validation_scores_held_out_train_files(tmp_path, capsys):
 
 
 def test_cmu_benchmark_reports_a_missing_folder(tmp_path, capsys):
-    assert cmu_benchmark.main(['--data', str(tmp_path)]) == 1
+    assert cmu_benchmark.main(['--data', str(tmp_path)]) == 2
     assert 'no CMU exp-map benchmark' in capsys.readouterr().err
 
 

@@ -193,11 +193,21 @@ def test_bvh_broken_hierarchy(tmp_path):
 
 
 def test_bvh_rate_must_be_known(tmp_path):
+    # Outside the CMU index a plausible header rate is used, and said to be.
     path = _bvh(tmp_path, BVH_LINES, name='clip.bvh')
-    with pytest.raises(MotionFileError) as e:
-        bvh.read_bvh(path)
-    _expect(e, path, None, 'pass fps=')
-    assert bvh.read_bvh(path, fps=60.0).fps == 60.0
+    header = bvh.read_bvh(path)
+    frame_time_s = bvh.read_bvh_motion(path).header_frame_time_s
+    assert header.fps == pytest.approx(1 / frame_time_s)
+    assert header.fps_source.startswith('the BVH header')
+    for bad in ('0', '10', '0.0001'):   # no rate, 0.1 Hz, 10 kHz
+        lines = [f'Frame Time: {bad}' if line.startswith('Frame Time') else line
+                 for line in BVH_LINES]
+        path = _bvh(tmp_path, lines, name='clip.bvh')
+        with pytest.raises(MotionFileError) as e:
+            bvh.read_bvh(path)
+        _expect(e, path, None, 'pass fps=')
+        given = bvh.read_bvh(path, fps=60.0)
+        assert given.fps == 60.0 and given.fps_source == 'given'
 
 
 def test_unknown_formats(tmp_path):

@@ -220,7 +220,7 @@ def test_cli_build_and_show(tmp_path, capsys):
                      '--clip', 'cmu/07_03']) == 0
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert cli.main(['show', '--config', str(config), '--png', str(png),
-                     '--clip', 'cmu/99_99']) == 1
+                     '--clip', 'cmu/99_99']) == 2
 
 
 def _shared_data_root():

@@ -48,13 +48,13 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 import re
-import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
 from motionte_ros import metrics
 from motionte_ros import paths
 from motionte_ros.benchmarks import native
 from motionte_ros.benchmarks.native import JointSet, ModelSpec
+from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import cmu_expmap
 from motionte_ros.models import registry
@@ -254,9 +254,8 @@ def main(argv=None) -> int:
         config = from_dict(CMUBenchmarkConfig, {**to_dict(config), **overrides})
     try:
         results = run(config, progress=not args.quiet)
-    except (FileNotFoundError, ValueError) as e:
-        print(f'motionte benchmark cmu: {e}', file=sys.stderr)
-        return 1
+    except user_errors() as e:
+        return report_user_error('motionte benchmark cmu', e)
     missing = results['inventory']['missing']
     split = 'VALIDATION (last train file per action), ' if config.validate else ''
     title = (f'CMU 8-action benchmark, {split}{config.input_frames} -> '

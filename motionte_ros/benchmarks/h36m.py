@@ -50,13 +50,13 @@ at most `cross_windows_per_action` seeded windows per action.
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
-import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
 from motionte_ros import metrics
 from motionte_ros.benchmarks import native
 from motionte_ros.benchmarks.cmu_benchmark import best_temporal_encoder, with_zero_velocity
 from motionte_ros.benchmarks.native import JointSet, ModelSpec
+from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import h36m, preprocess
 from motionte_ros.data.windows import make_window_set
@@ -252,9 +252,8 @@ def main(argv: Sequence[str] = None) -> int:
         config = from_dict(H36MBenchmarkConfig, {**to_dict(config), **overrides})
     try:
         results = run(config, progress=not args.quiet)
-    except (FileNotFoundError, ValueError) as e:
-        print(f'motionte benchmark h36m: {e}', file=sys.stderr)
-        return 1
+    except user_errors() as e:
+        return report_user_error('motionte benchmark h36m', e)
     print(format_all(results, config))
     if args.json:
         write_json(args.json, results)

@@ -29,10 +29,10 @@ baseline at 560 and 1000 ms.
 """
 
 import argparse
-import sys
 from typing import Any, Dict, Optional, Sequence
 
 from motionte_ros import checkpoint, evaluate
+from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.config import from_dict, load_yaml, write_json
 from motionte_ros.models import registry
 import numpy as np
@@ -114,9 +114,8 @@ def main(argv=None) -> int:
         evaluate.EvalConfig()
     try:
         results = run(args.checkpoint, config, progress=True)
-    except (checkpoint.CheckpointError, ValueError, FileNotFoundError) as e:
-        print(f'motionte benchmark ours: {e}', file=sys.stderr)
-        return 1
+    except user_errors() as e:
+        return report_user_error('motionte benchmark ours', e)
     from motionte_ros.data.dataset import DataConfig
     data = from_dict(DataConfig, results['config']['data'], where='data')
     print(f"ours: CMU at {data.fps:g} Hz, standard body, split {results['config']['split']} "

@@ -31,7 +31,7 @@ from motionte_ros import kinematics
 from motionte_ros.data import cmu_body
 from motionte_ros.data import cmu_index
 from motionte_ros.data import labels
-from motionte_ros.data.recording import MotionFileError, Recording
+from motionte_ros.data.recording import MissingOptionError, MotionFileError, Recording
 import numpy as np
 
 _ROTATION_DOFS = ('rx', 'ry', 'rz')
@@ -453,12 +453,19 @@ def read_asf_amc(amc_path, asf_path=None, fps: Optional[float] = None,
     amc_path = Path(amc_path)
     asf_path = Path(asf_path) if asf_path is not None else _default_asf(amc_path)
     if not asf_path.is_file():
-        raise MotionFileError(amc_path, None, f'no ASF skeleton at {asf_path}; pass asf_path= '
-                                              f"(e.g. another subject's ASF)")
+        raise MissingOptionError(amc_path, 'asf_path', f'no ASF skeleton at {asf_path} '
+                                                       f"(another subject's ASF will do)")
     skeleton = read_asf(asf_path)
     frames = read_amc(amc_path, skeleton, drop_incomplete_last_frame)
     index_fps, index_description = cmu_index.trial_info(amc_path)
-    fps = float(fps if fps is not None else (index_fps or 120.0))
+    if fps is not None:
+        fps_source = 'given'
+    elif index_fps is not None:
+        fps, fps_source = index_fps, 'the CMU index'
+    else:
+        # AMC files carry no rate; CMU recorded most trials at 120 Hz.
+        fps, fps_source = 120.0, 'the CMU default for AMC (no index entry)'
+    fps = float(fps)
     description = index_description if description is None else description
     try:
         subject, trial = cmu_index.trial_ids(amc_path)
@@ -467,4 +474,4 @@ def read_asf_amc(amc_path, asf_path=None, fps: Optional[float] = None,
         subject, name = amc_path.stem.split('_')[0], f'cmu/{amc_path.stem}'
     return Recording(name=name, positions_m=retargeted_positions(skeleton, frames), fps=fps,
                      subject=subject, action=labels.action_from_cmu_description(description),
-                     source=str(amc_path), description=description)
+                     source=str(amc_path), description=description, fps_source=fps_source)

@@ -20,8 +20,9 @@ Zposition Zrotation Yrotation Xrotation, joints Zrotation Yrotation
 Xrotation, i.e. R = Rz @ Ry @ Rx).  CMU conversion traps handled here: the
 first frame is a T-pose added by the converter (dropped by default), the
 header's Frame Time is always 1/120 s (the true rate comes from an argument
-or the CMU index), and the thorax and wrist joints have zero offsets (the
-retargeting onto the standard body puts those bones back).
+or the CMU index; the header only for a file the index does not know), and
+the thorax and wrist joints have zero offsets (the retargeting onto the
+standard body puts those bones back).
 """
 
 from dataclasses import dataclass
@@ -32,7 +33,7 @@ from motionte_ros import kinematics
 from motionte_ros.data import cmu_body
 from motionte_ros.data import cmu_index
 from motionte_ros.data import labels
-from motionte_ros.data.recording import MotionFileError, Recording
+from motionte_ros.data.recording import MissingOptionError, MotionFileError, Recording
 import numpy as np
 
 _POSITION_CHANNELS = ('Xposition', 'Yposition', 'Zposition')
@@ -312,23 +313,40 @@ def retargeted_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_M)
     return cmu_body.retarget_cmu(bones, (root_positions + skeleton.offsets[0]) * unit_m)
 
 
+# Header rates believed for files outside the CMU index, Hz: motion capture
+# runs at 24-480 Hz; a Frame Time of 0 or 10 s is a broken header.
+PLAUSIBLE_HEADER_FPS = (5.0, 1000.0)
+
+
 def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = None,
              drop_first_frame: bool = True, unit_m: float = cmu_body.CMU_UNIT_M) -> Recording:
     """
     Read a CMU BVH conversion retargeted onto the standard body.
 
-    `fps` defaults to the CMU index (never the header); with neither, a
-    MotionFileError asks for it.  The converter's T-pose first frame is
-    dropped unless `drop_first_frame` is False.
+    `fps` defaults to the CMU index; for a file the index does not know, to
+    the header's Frame Time when its rate is within PLAUSIBLE_HEADER_FPS
+    (CMU conversions claim 120 Hz whatever the trial's rate); with neither,
+    a MissingOptionError asks for it.  The recording's `fps_source` says
+    which was used.  The converter's T-pose first frame is dropped unless
+    `drop_first_frame` is False.
     """
     path = Path(path)
     motion = read_bvh_motion(path)
     index_fps, index_description = cmu_index.trial_info(path)
-    if fps is None:
-        if index_fps is None:
-            raise MotionFileError(path, None, 'frame rate unknown: the CMU index has no entry '
-                                              'and BVH headers are not trusted; pass fps=')
-        fps = index_fps
+    if fps is not None:
+        fps_source = 'given'
+    elif index_fps is not None:
+        fps, fps_source = index_fps, 'the CMU index'
+    else:
+        frame_time_s = motion.header_frame_time_s
+        header_fps = 1.0 / frame_time_s if frame_time_s > 0 else 0.0
+        low, high = PLAUSIBLE_HEADER_FPS
+        if not low <= header_fps <= high:
+            raise MissingOptionError(
+                path, 'fps', f'frame rate unknown: the CMU index has no entry and the '
+                             f"header's Frame Time {frame_time_s:g} s is not a rate between "
+                             f'{low:g} and {high:g} Hz')
+        fps, fps_source = header_fps, f'the BVH header (Frame Time {frame_time_s:g} s)'
     if drop_first_frame:
         if motion.values.shape[0] < 2:
             raise MotionFileError(path, None, 'expected a T-pose frame and at least one more')
@@ -342,4 +360,4 @@ def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = Non
     return Recording(name=name, positions_m=retargeted_positions(motion, unit_m),
                      fps=float(fps), subject=subject,
                      action=labels.action_from_cmu_description(description),
-                     source=str(path), description=description)
+                     source=str(path), description=description, fps_source=fps_source)

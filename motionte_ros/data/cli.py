@@ -25,6 +25,7 @@ import sys
 import time
 
 from motionte_ros import paths
+from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.config import from_dict, load_yaml, write_json
 from motionte_ros.data.dataset import build_dataset, DataConfig, SPLITS
 
@@ -80,14 +81,17 @@ def main(argv=None) -> int:
     show.add_argument('--panels', type=int, default=8, help='frames in the filmstrip')
     args = parser.parse_args(argv)
 
+    try:
+        return _run(args)
+    except user_errors() as e:
+        return report_user_error('motionte data', e)
+
+
+def _run(args) -> int:
     config = _config(args.config)
     start = time.perf_counter()
-    try:
-        dataset = build_dataset(config, progress=sys.stderr.isatty(),
-                                use_cache=not getattr(args, 'no_cache', False))
-    except FileNotFoundError as e:
-        print(f'motionte data: {e}', file=sys.stderr)
-        return 1
+    dataset = build_dataset(config, progress=sys.stderr.isatty(),
+                            use_cache=not getattr(args, 'no_cache', False))
     elapsed_s = time.perf_counter() - start
     summary = dataset.summary()
     summary['elapsed_s'] = elapsed_s
@@ -97,8 +101,7 @@ def main(argv=None) -> int:
         names = [r.name for r in dataset.recordings]
         name = args.clip or names[0]
         if name not in names:
-            print(f'motionte data: no clip {name!r}; some are {names[:5]}', file=sys.stderr)
-            return 1
+            raise ValueError(f'--clip {name}: no such clip; some are {names[:5]}')
         recording = dataset.recordings[names.index(name)]
         from motionte_ros.data.filmstrip import draw_filmstrip
         draw_filmstrip(recording.absolute_positions_m(), recording.fps, args.panels,

@@ -47,7 +47,7 @@ from tqdm import tqdm
 SPLITS = ('train', 'val', 'test')
 SHORT_TRIAL_POLICIES = ('drop', 'shorter_output', 'keep')
 # Bump when the cached arrays would change for the same config and files.
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: dropped trials record their subject
 
 
 @dataclass(frozen=True)
@@ -103,12 +103,21 @@ class DataConfig:
 
 
 def resolve_data_root(config: DataConfig) -> Path:
-    """Return the data folder: the config's, $MOTIONTE_DATA, or ../shared/data."""
+    """
+    Return the data folder: the config's, $MOTIONTE_DATA, or ../shared/data.
+
+    A folder given as its cmu/ subfolder (the one holding INDEX.tsv) means
+    the folder above it.
+    """
     if config.data_root:
-        return Path(config.data_root)
-    if os.environ.get('MOTIONTE_DATA'):
-        return Path(os.environ['MOTIONTE_DATA'])
-    return paths.data_root()
+        root = Path(config.data_root)
+    elif os.environ.get('MOTIONTE_DATA'):
+        root = Path(os.environ['MOTIONTE_DATA'])
+    else:
+        return paths.data_root()
+    if (root / cmu_index.INDEX_FILE).is_file() and not (root / 'cmu').is_dir():
+        return root.parent
+    return root
 
 
 def resolve_cache_dir(config: DataConfig) -> Path:
@@ -164,8 +173,9 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
     cmu = resolve_data_root(config) / 'cmu'
     index_path = cmu / cmu_index.INDEX_FILE
     if not index_path.is_file():
-        raise FileNotFoundError(f'no CMU index at {index_path}; set data_root or '
-                                f'$MOTIONTE_DATA')
+        raise FileNotFoundError(f'no CMU index at {index_path} (a data root holds '
+                                f'cmu/INDEX.tsv, docs/data.md); set data_root '
+                                f'(motionte evaluate --data DIR) or $MOTIONTE_DATA')
     best: Dict[Tuple[str, str], _Source] = {}
     skipped = []
     for entry in cmu_index.load_index(index_path).values():
@@ -188,6 +198,9 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
         else:
             skipped.append(str(source.file.relative_to(cmu)))
     sources = sorted(best.values(), key=lambda s: (s.subject, s.trial))
+    if not sources:
+        raise ValueError(f'{index_path} lists no valid {"/".join(config.formats)} trial '
+                         f'(formats: {config.formats})')
     return sources, sorted(skipped)
 
 
@@ -276,6 +289,43 @@ class Dataset:
             [labels.class_index(r.action) for r in self.recordings], selected,
             self.config.input_frames, output, stride_frames or self.config.stride_frames)
 
+    def subjects_by_split(self) -> Dict[str, List[str]]:
+        """Return the subjects of each split, counting trials too short for a window."""
+        found: Dict[str, set] = {split: set() for split in SPLITS}
+        for r in self.recordings:
+            found[r.split].add(r.subject)
+        for d in self.meta['dropped']:
+            found[d['split']].add(d.get('subject', '?'))
+        return {split: sorted(subjects) for split, subjects in found.items()}
+
+    def require_windows(self, split: str, output_frames: Optional[int] = None) -> WindowSet:
+        """
+        Return windows(split), or raise ValueError if it has none.
+
+        The message lists the subjects found in the data root, in each split,
+        and the subjects the config puts in val and test: a data root of other
+        subjects puts them all in train, leaving val and test empty.
+        """
+        windows = self.windows(split, output_frames)
+        if len(windows):
+            return windows
+        found = self.subjects_by_split()
+        everyone = sorted({s for subjects in found.values() for s in subjects})
+        recordings = [r for r in self.recordings if r.split == split]
+        if found[split]:
+            need = self.config.input_frames + (output_frames or self.config.output_frames)
+            why = (f'its subjects {", ".join(found[split])} have {len(recordings)} '
+                   f'recordings kept, none of {need} frames at {self.config.fps:g} Hz')
+        else:
+            why = 'no subject found is in it'
+        listed = '; '.join(f'{name}: {", ".join(found[name]) or "none"}' for name in SPLITS)
+        raise ValueError(
+            f'no {split} windows: {why}. Subjects found in {resolve_data_root(self.config)}: '
+            f'{", ".join(everyone)} ({listed}). Configured: val_subjects '
+            f'{list(self.config.val_subjects)}, test_subjects '
+            f'{list(self.config.test_subjects)}, every other subject trains; set them '
+            f'(motionte evaluate --test-subjects ...)')
+
     def summary(self) -> dict:
         """Per split: recordings, frames, hours, windows, actions and the trials lost."""
         cfg = self.config
@@ -331,6 +381,7 @@ def _build(config: DataConfig, sources: List[_Source], progress: bool):
         split = _split_of(config, recording.subject)
         if resampled.shape[0] < keep_at_least:
             dropped.append({'name': recording.name, 'split': split,
+                            'subject': recording.subject,
                             'frames': int(resampled.shape[0]), 'action': recording.action})
             continue
         normalized, root_m, mean_pose_m = preprocess.normalize(resampled)
@@ -343,7 +394,12 @@ def _build(config: DataConfig, sources: List[_Source], progress: bool):
                         'description': recording.description})
         offset += normalized.shape[0]
     if not records:
-        raise ValueError('no CMU trial is long enough for the configured windows')
+        subjects = sorted({d['subject'] for d in dropped})
+        raise ValueError(f'no CMU trial is long enough for the configured windows '
+                         f'({keep_at_least} frames at {config.fps:g} Hz; the longest has '
+                         f'{max(d["frames"] for d in dropped)}); subjects found: '
+                         f'{", ".join(subjects)}; change input_frames/output_frames or '
+                         f'short_trials')
     return (np.concatenate(positions), np.concatenate(roots), np.stack(means),
             {'recordings': records, 'dropped': dropped})
 

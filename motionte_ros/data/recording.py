@@ -30,6 +30,25 @@ class MotionFileError(ValueError):
         self.line = line
 
 
+class MissingOptionError(MotionFileError):
+    """
+    A file that cannot be read without something only the user knows.
+
+    `option` is the reader's keyword ('fps', 'asf_path'); a command or node
+    re-raises with its own name for it (`with_option_name`), so the message
+    names what the user can pass there (--fps, parameter fps, ...).
+    """
+
+    def __init__(self, path, option: str, reason: str):
+        super().__init__(path, None, f'{reason}; pass {option}=')
+        self.option = option
+        self.reason = reason
+
+    def with_option_name(self, name: str) -> MotionFileError:
+        """Return the same error asking for `name` (e.g. '--fps') instead of the keyword."""
+        return MotionFileError(self.path, None, f'{self.reason}; pass {name}')
+
+
 @dataclass(frozen=True)
 class Recording:
     """One trial retargeted onto the standard body, in its source's frame rate."""
@@ -41,6 +60,7 @@ class Recording:
     action: str              # class name from the package's class list ('' if unknown)
     source: str              # path of the file it was read from
     description: str = ''    # free text from the source (e.g. the CMU trial description)
+    fps_source: str = ''     # where `fps` came from, e.g. 'the CMU index', 'the BVH header'
 
     def __post_init__(self):
         """Check the shape and values once, where the recording is made."""

@@ -102,10 +102,19 @@ def tiny_train_config(output_path, **overrides) -> dict:
     return values
 
 
-def make_tiny_checkpoint(path) -> Path:
+# The shipped model's window: it observes 10 frames and forecasts 100 (60 Hz).
+SHIPPED_INPUT_FRAMES = 10
+SHIPPED_OUTPUT_FRAMES = 100
+
+
+def make_tiny_checkpoint(path, input_frames: int = 100,
+                         output_frames: int = SHIPPED_OUTPUT_FRAMES) -> Path:
     """Train a tiny H-TE on synthetic motion (a few seconds) and save it to `path`."""
     from motionte_ros import train  # imported here: train imports this module's users
     from motionte_ros.config import from_dict
-    config = from_dict(train.TrainConfig, tiny_train_config(path))
+    values = tiny_train_config(path)
+    values['model_config'] = dict(values['model_config'], input_frames=int(input_frames),
+                                  output_frames=int(output_frames))
+    config = from_dict(train.TrainConfig, values)
     train.run(config, progress=False)
     return Path(path)

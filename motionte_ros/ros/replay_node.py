@@ -27,7 +27,7 @@ import time
 from typing import List
 
 from motionte_ros import bag, paths
-from motionte_ros.data.readers import read_recording
+from motionte_ros.data.readers import describe_rate, read_user_recording, RecordingOptions
 from motionte_ros.msg import Skeleton
 from motionte_ros.replay import ReplaySchedule, ReplaySettings, ReplaySource
 from motionte_ros.replay import source_from_recording, sources_from_samples
@@ -65,8 +65,14 @@ PARAMETERS = (
      'stamp with the recorded times (bags: their stamps; files: from 0) instead of from now'),
     ('wait_for_subscribers', 0, 'start playing once this many subscribers have matched'),
     ('bag_topic', '', 'topic to read from bags; empty reads every Skeleton topic'),
-    ('asf_path', '', 'ASF skeleton for .amc files without one beside them'),
+    ('asf_path', '', 'ASF skeleton for .amc files the CMU index does not map and without '
+                     'SS.asf beside them'),
+    ('fps', 0.0, 'frame rate of the motion files, Hz; 0: the CMU index, else the BVH '
+                 "header's Frame Time, else 120 Hz for AMC"),
 )
+
+# How this node's errors name what a user can set.
+OPTION_NAMES = {'fps': 'parameter fps', 'asf_path': 'parameter asf_path'}
 
 
 class ReplayNode(Node):
@@ -82,9 +88,9 @@ class ReplayNode(Node):
         self.settings = ReplaySettings(
             rate_scale=p['rate_scale'], loop=p['loop'], start_offset_s=p['start_offset_s'],
             loop_gap_s=p['loop_gap_s'], keep_recorded_stamps=p['keep_recorded_stamps'])
-        if p['publish_fps'] < 0 or p['wait_for_subscribers'] < 0:
-            raise ValueError('publish_fps and wait_for_subscribers must be >= 0')
-        self.sources = _load_sources(p)
+        if p['publish_fps'] < 0 or p['wait_for_subscribers'] < 0 or p['fps'] < 0:
+            raise ValueError('parameters publish_fps, wait_for_subscribers and fps must be >= 0')
+        self.sources = _load_sources(p, self.get_logger())
         self.wait_for_subscribers = p['wait_for_subscribers']
         self.frame_count = 0
         self.schedule = None
@@ -153,8 +159,8 @@ def _resolve(path: str) -> Path:
     return candidate
 
 
-def _load_sources(p) -> List[ReplaySource]:
-    """Load every file of the `files` parameter into sources."""
+def _load_sources(p, logger) -> List[ReplaySource]:
+    """Load every file of the `files` parameter into sources; log each file's frame rate."""
     files = list(p['files'] or [])
     if not files:
         raise ValueError('parameter files is empty: nothing to replay')
@@ -175,9 +181,9 @@ def _load_sources(p) -> List[ReplaySource]:
             samples = bag.read_skeleton_bag(path, p['bag_topic'] or None)
             sources.extend(sources_from_samples(samples, offset))
         else:
-            options = {'asf_path': p['asf_path']} if p['asf_path'] and \
-                path.suffix.lower() == '.amc' else {}
-            recording = read_recording(path, **options)
+            options = RecordingOptions(fps=p['fps'], asf_path=p['asf_path'])
+            recording = read_user_recording(path, options, OPTION_NAMES)
+            logger.info(f'{path.name}: {describe_rate(recording)}')
             body_id = body_ids[index] if body_ids else str(index)
             sources.append(source_from_recording(recording, body_id, p['frame_id'], offset,
                                                  p['publish_fps']))
