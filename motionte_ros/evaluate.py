@@ -197,7 +197,7 @@ def format_table(results: Dict[str, Any]) -> str:
     head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
     lines = [f"MPJPE (mm), average over actions, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
-    if results.get('subjects'):
+    if results.get('data_root'):
         lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
                         f" of {results['data_root']}")
     for name in names:

@@ -24,19 +24,36 @@ import matplotlib.pyplot as plt
 def plot_error_vs_horizon(errors_mm: Mapping[str, Mapping[float, float]], path,
                           title: str = 'MPJPE against prediction horizon') -> Path:
     """Write a PNG of MPJPE (mm) against horizon (ms), one line per model."""
-    assert errors_mm, 'nothing to plot'
+    return plot_error_panels({title: errors_mm}, path)
+
+
+def plot_error_panels(panels: Mapping[str, Mapping[str, Mapping[float, float]]], path,
+                      title: str = '') -> Path:
+    """
+    Write a PNG with one panel per {panel title: {model: {horizon ms: MPJPE mm}}}.
+
+    Curves of different protocols (joints, bodies, rates) go in different
+    panels, each with its own axes; baselines are dashed.
+    """
+    if not panels or not all(panels.values()):
+        raise ValueError(f'nothing to plot: panels {list(panels)}')
     matplotlib.use('Agg')  # files only; never needs a display
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
-    for name, by_horizon in errors_mm.items():
-        horizons = sorted(float(h) for h in by_horizon)
-        values = [_lookup(by_horizon, h) for h in horizons]
-        style = '--' if name in ('zero_velocity', 'constant_velocity') else '-'
-        ax.plot(horizons, values, style, marker='o', label=name)
-    ax.set_xlabel('prediction horizon (ms)')
-    ax.set_ylabel('MPJPE (mm)')
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 4.0), dpi=120,
+                             squeeze=False)
+    for ax, (panel, errors_mm) in zip(axes[0], panels.items()):
+        for name, by_horizon in errors_mm.items():
+            horizons = sorted(float(h) for h in by_horizon)
+            values = [_lookup(by_horizon, h) for h in horizons]
+            style = '--' if name.split(' ')[0] in ('zero_velocity', 'constant_velocity') \
+                else '-'
+            ax.plot(horizons, values, style, marker='o', label=name)
+        ax.set_xlabel('prediction horizon (ms)')
+        ax.set_ylabel('MPJPE (mm)')
+        ax.set_title(panel)
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    if title and len(panels) > 1:
+        fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -17,6 +17,7 @@
 import json
 import os
 from pathlib import Path
+import shutil
 import time
 
 from motionte_ros import cli, metrics
@@ -274,11 +275,85 @@ def test_h36m_runner_and_cross_dataset_test_run_on_written_files(tmp_path):
     assert 'cross-dataset' in text and 'MSR-GCN' in text
 
 
-def test_h36m_runner_names_a_missing_file(tmp_path, capsys):
+def test_h36m_runner_needs_one_scorable_test_action(tmp_path, capsys):
     root = write_h36m(tmp_path / 'h36m', ('S1',), ('walking',), frames=200)
     code = h36m_bench.main(['--data', str(root), '--quiet'])
-    assert code == 1
-    assert 'missing Human3.6M file' in capsys.readouterr().err
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert 'no action has both S5 sub-actions' in err and len(err.splitlines()) == 1
+    assert h36m_bench.main(['--data', str(tmp_path)]) == 2   # no file at all: a wrong path
+    assert 'no Human3.6M file under' in capsys.readouterr().err
+
+
+def _without(root, copy, *files):
+    """Copy a release-layout folder and remove some of its files."""
+    shutil.copytree(root, copy)
+    for name in files:
+        (copy / name).unlink()
+    return copy
+
+
+def test_h36m_runner_on_an_incomplete_release(tmp_path, shipped_shape_checkpoint):
+    actions = ('walking', 'eating', 'smoking', 'posing')
+    full = write_h36m(tmp_path / 'full', ('S1', 'S5'), actions)
+    # eating: one test sub-action absent; smoking: a training file; posing: every file.
+    part = _without(full, tmp_path / 'part', 'S5/eating_2.txt', 'S1/smoking_1.txt',
+                    *(f'{s}/posing_{k}.txt' for s in ('S1', 'S5') for k in (1, 2)))
+    values = {'train_subjects': ['S1'], 'actions': list(actions),
+              'cross_checkpoints': [str(shipped_shape_checkpoint)],
+              'cross_subjects': ['S1', 'S5'], 'cross_windows_per_action': 4,
+              'models': [{'model': 'zero_velocity'}, {'model': 'constant_velocity'}]}
+    logs = []
+    results = h36m_bench.run(from_dict(h36m_bench.H36MBenchmarkConfig,
+                                       {**values, 'data': str(part)}), False, logs.append)
+    # Listed once, before anything is read.
+    assert len(logs) == 2
+    assert logs[0].startswith(f'Human3.6M at {part}: 6 of 16 files absent, skipped: ')
+    assert 'S5/eating_2.txt' in logs[0] and 'S1/smoking_1.txt' in logs[0]
+    assert logs[1] == 'test actions not scored (a S5 sub-action absent): eating, posing'
+    assert results['coverage']['scored_actions'] == ['walking', 'smoking']
+    assert results['windows_per_action'] == {'walking': 256, 'smoking': 256}
+    # Where it runs it is exact: the present actions score as on the complete release
+    # (to 1e-5 mm: the training mean pose, subtracted and added back, differs).
+    whole = h36m_bench.run(from_dict(h36m_bench.H36MBenchmarkConfig,
+                                     {**values, 'data': str(full)}), False, logs.append)
+    assert len(logs) == 2   # a complete release logs nothing
+    for name in ('zero_velocity', 'constant_velocity'):
+        for action in ('walking', 'smoking'):
+            assert results['models'][name]['per_action'][action] == pytest.approx(
+                whole['models'][name]['per_action'][action], abs=1e-5, rel=0)
+    # The table says what it covers, and marks the published 15-action row.
+    config = from_dict(h36m_bench.H36MBenchmarkConfig, {**values, 'data': str(part)})
+    text = h36m_bench.format_all(results, config)
+    assert 'scored on 2 of the 15 actions (6 files absent)' in text
+    assert '15 actions (ours: 2; not comparable)' in text
+    assert 'note: the published row averages the 15 actions, the rows above 2' in text
+    # The cross-dataset test uses every file present; posing has none.
+    cross = results['cross_dataset']
+    assert set(cross['windows_per_action']) == {'walking', 'eating', 'smoking'}
+    # The figure: protocol and cross-dataset in separate panels; baselines are not CMU-trained.
+    panels = h36m_bench.figure_panels(results)
+    protocol, crossed = panels.values()
+    assert list(panels)[0].startswith('protocol: S5') and 'cross-dataset' in list(panels)[1]
+    assert set(protocol) == {'zero_velocity', 'constant_velocity'}
+    assert set(crossed) == {'zero_velocity (parameter-free)',
+                            'constant_velocity (parameter-free)', 'h_te_tiny_in10 (CMU-trained)'}
+    png = h36m_bench.plot(results, tmp_path / 'h36m.png')
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_h36m_baselines_need_no_training_file(tmp_path):
+    full = write_h36m(tmp_path / 'full', ('S1', 'S5'), ('walking',))
+    part = _without(full, tmp_path / 'part', 'S1/walking_1.txt', 'S1/walking_2.txt')
+    config = {'data': str(part), 'train_subjects': ['S1'], 'actions': ['walking']}
+    results = h36m_bench.run(from_dict(h36m_bench.H36MBenchmarkConfig, config), False,
+                             lambda line: None)
+    assert results['train_windows'] == 0 and list(results['models']) == ['zero_velocity']
+    learned = {**config, 'models': [{'model': 'gru', 'model_config': {'hidden_units': 8},
+                                     'train': TINY_TRAIN}]}
+    with pytest.raises(ValueError, match='no training sequence'):
+        h36m_bench.run(from_dict(h36m_bench.H36MBenchmarkConfig, learned), False,
+                       lambda line: None)
 
 
 def test_ours_checks_the_targets_against_the_scores(tmp_path):

@@ -54,7 +54,7 @@ CASES = [
     ('benchmark ours --checkpoint {bad}/text.pt', 'text.pt'),
     ('benchmark cmu --data {bad}/empty', 'no CMU exp-map benchmark'),
     ('benchmark cmu --config {bad}/unknown.yaml', 'unknown keys'),
-    ('benchmark h36m --data {bad}/empty', 'Human3.6M'),
+    ('benchmark h36m --data {bad}/empty', 'no Human3.6M file under'),
     ('benchmark h36m --config {bad}/broken.yaml', 'broken.yaml'),
     ('bag export {bad}/three.txt --out {bad}/o1', 'comma-separated values'),
     ('bag export {bad}/bad.bvh --out {bad}/o2', 'bad.bvh'),

@@ -50,7 +50,7 @@ at most `cross_windows_per_action` seeded windows per action.
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Sequence, Tuple
 
 from motionte_ros import metrics
 from motionte_ros.benchmarks import native
@@ -111,12 +111,8 @@ class H36MBenchmarkConfig:
 
 
 def action_file(root: Path, subject: str, action: str, subaction: int) -> Path:
-    """Return the path of one sub-action's file, raising if it is absent."""
-    path = Path(root) / subject / f'{action}_{subaction}.txt'
-    if not path.is_file():
-        raise FileNotFoundError(f'{path}: missing Human3.6M file (expected the exp-map '
-                                'release layout S1/walking_1.txt ...)')
-    return path
+    """Return the path of one sub-action's file (which may be absent)."""
+    return Path(root) / subject / f'{action}_{subaction}.txt'
 
 
 def sequence_mm(path: Path) -> np.ndarray:
@@ -124,34 +120,65 @@ def sequence_mm(path: Path) -> np.ndarray:
     return h36m.h36m_benchmark_positions_mm(h36m.read_h36m_expmap_frames(path))
 
 
-def load_windows(config: H36MBenchmarkConfig
-                 ) -> Tuple[List[np.ndarray], Dict[str, np.ndarray]]:
-    """Return training sequences [(F, 22, 3)] and test windows {action: (256, T, 32, 3)}."""
+def inventory(config: H36MBenchmarkConfig) -> Dict[str, Any]:
+    """
+    List the files the config reads, those absent, and the test actions that can be scored.
+
+    A test action is scored only when both its sub-actions of the test subject
+    are present (the protocol draws 128 windows from each).  An incomplete
+    release is fine; a folder with none of the files is a wrong path.
+    """
     root = Path(config.data)
     if not config.data or not root.is_dir():
         raise FileNotFoundError(f'no Human3.6M folder at {config.data!r}; pass --data PATH '
                                 '(the exp-map release, S1/ ... S11/)')
+    subjects = list(dict.fromkeys(
+        list(config.train_subjects) + [config.test_subject]
+        + (list(config.cross_subjects) if config.cross_checkpoints else [])))
+    needed = [action_file(root, subject, action, sub) for subject in subjects
+              for action in config.actions for sub in (1, 2)]
+    absent = [p for p in needed if not p.is_file()]
+    if len(absent) == len(needed):
+        raise FileNotFoundError(f'no Human3.6M file under {root} (0 of {len(needed)}; '
+                                f'expected the exp-map release layout S1/walking_1.txt ...); '
+                                f'pass --data PATH')
+    missing = {p.relative_to(root).as_posix() for p in absent}
+    scored = [a for a in config.actions
+              if not {f'{config.test_subject}/{a}_{k}.txt' for k in (1, 2)} & missing]
+    if not scored:
+        raise ValueError(f'{root}: no action has both {config.test_subject} sub-actions '
+                         f'(absent: {sorted(missing)})')
+    return {'root': str(root), 'files_expected': len(needed),
+            'absent': sorted(missing), 'scored_actions': scored,
+            'skipped_actions': [a for a in config.actions if a not in scored]}
+
+
+def load_windows(config: H36MBenchmarkConfig, files: Dict[str, Any]
+                 ) -> Tuple[List[np.ndarray], Dict[str, np.ndarray]]:
+    """Return training sequences [(F, 22, 3)] and test windows {action: (256, T, 32, 3)}."""
+    root = Path(config.data)
+    absent = set(files['absent'])
     length = config.input_frames + config.output_frames
     used = list(H36M_JOINTS.used)
     train = []
     for subject in config.train_subjects:
         for action in config.actions:
             for sub in (1, 2):
-                train.append(sequence_mm(action_file(root, subject, action, sub))[:, used])
+                path = action_file(root, subject, action, sub)
+                if path.relative_to(root).as_posix() not in absent:
+                    train.append(sequence_mm(path)[:, used])
     test = {}
-    for action in config.actions:
+    for action in files['scored_actions']:
         seqs = [sequence_mm(action_file(root, config.test_subject, action, sub))
                 for sub in (1, 2)]
         starts = native.srnn_256_starts(len(seqs[0]), len(seqs[1]), config.input_frames,
                                         config.windows_per_subaction)
         test[action] = np.concatenate([native.cut_windows(seq, s, length)
                                        for seq, s in zip(seqs, starts)])
-    if not any(len(seq) >= length for seq in train):
-        raise ValueError(f'{root}: no training sequence of at least {length} frames')
     return train, test
 
 
-def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
+def cross_dataset(config: H36MBenchmarkConfig, absent: Sequence[str] = ()) -> Dict[str, Any]:
     """Score the CMU-trained checkpoints on every cross subject's H3.6M files, per action."""
     from motionte_ros import checkpoint, evaluate
     first = checkpoint.load(config.cross_checkpoints[0])
@@ -165,11 +192,16 @@ def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
         frames, lengths = [], []
         for subject in config.cross_subjects:
             for sub in (1, 2):
-                recording = h36m.read_h36m_expmap(action_file(root, subject, action, sub))
+                path = action_file(root, subject, action, sub)
+                if path.relative_to(root).as_posix() in absent:
+                    continue
+                recording = h36m.read_h36m_expmap(path)
                 positions = preprocess.resample(recording.positions_m, recording.fps, fps)
                 normalized, _, _ = preprocess.normalize(positions)
                 frames.append(normalized.astype(np.float32))
                 lengths.append(len(normalized))
+        if not frames:
+            continue   # every file of this action is absent
         offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         windows = make_window_set(np.concatenate(frames), offsets, lengths, [-1] * len(lengths),
                                   range(len(lengths)), input_frames, output_frames,
@@ -179,6 +211,8 @@ def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
                              f'{output_frames} frame window at {fps:g} Hz')
         per_action[action] = evaluate.run(config.cross_checkpoints, eval_config,
                                           windows=windows, fps=fps)
+    if not per_action:
+        raise ValueError(f'{root}: no cross-dataset file present for {config.cross_subjects}')
     names = list(next(iter(per_action.values()))['models'])
     models = {}
     for name in names:
@@ -195,9 +229,23 @@ def cross_dataset(config: H36MBenchmarkConfig) -> Dict[str, Any]:
             'models': models}
 
 
-def run(config: H36MBenchmarkConfig, progress: bool = True) -> Dict[str, Any]:
-    """Train on the train subjects, score S5 (and the cross-dataset test if configured)."""
-    train_sequences, test_windows = load_windows(config)
+def run(config: H36MBenchmarkConfig, progress: bool = True,
+        log: Callable[[str], None] = print) -> Dict[str, Any]:
+    """
+    Train on the train subjects, score S5 (and the cross-dataset test if configured).
+
+    Absent files of an incomplete release are skipped and `log`ged once,
+    before anything is read; results['coverage'] says which test actions were
+    scored.
+    """
+    files = inventory(config)
+    if files['absent']:
+        log(f"Human3.6M at {files['root']}: {len(files['absent'])} of "
+            f"{files['files_expected']} files absent, skipped: {', '.join(files['absent'])}")
+    if files['skipped_actions']:
+        skipped = ', '.join(files['skipped_actions'])
+        log(f'test actions not scored (a {config.test_subject} sub-action absent): {skipped}')
+    train_sequences, test_windows = load_windows(config, files)
     specs = with_zero_velocity(config.models)
     results = native.train_and_score(
         specs, train_sequences, config.train_stride_frames, test_windows,
@@ -205,23 +253,40 @@ def run(config: H36MBenchmarkConfig, progress: bool = True) -> Dict[str, Any]:
         H36M_JOINTS, config.fps, config.horizons_ms, progress, config.save_dir or None)
     results['config'] = {**to_dict(config), 'horizons_ms': list(config.horizons_ms)}
     results['protocol'] = 'h36m'
+    results['coverage'] = files
     if tuple(config.horizons_ms) == metrics.HORIZONS_MS:
-        results['published'] = {'MSR-GCN': {
-            'source': 'Dang et al. ICCV 2021 (Droliven/MSRGCN datas_in_paper.md)',
-            'rows': {'15 actions': dict(zip(config.horizons_ms, MSR_GCN_H36M_AVERAGE))}}}
+        results['published'] = published_reference(files['scored_actions'], config.horizons_ms)
     results['best_temporal_encoder'] = best_temporal_encoder(results, results['training'])
     if config.cross_checkpoints:
-        results['cross_dataset'] = cross_dataset(config)
+        results['cross_dataset'] = cross_dataset(config, files['absent'])
     return results
+
+
+def published_reference(actions: Sequence[str], horizons_ms: Sequence[int]) -> Dict[str, Any]:
+    """Return MSR-GCN's published 15-action mean, marked when ours averages other actions."""
+    row = dict(zip(horizons_ms, MSR_GCN_H36M_AVERAGE))
+    ref: Dict[str, Any] = {'source': 'Dang et al. ICCV 2021 (Droliven/MSRGCN '
+                                     'datas_in_paper.md)', 'rows': {'15 actions': row}}
+    if set(actions) != set(ACTIONS):
+        ref['rows'] = {f'15 actions (ours: {len(actions)}; not comparable)': row}
+        ref['note'] = (f'the published row averages the 15 actions, the rows above '
+                       f'{len(actions)} ({", ".join(actions)}): not the same average')
+    return {'MSR-GCN': ref}
 
 
 def format_all(results: Dict[str, Any], config: H36MBenchmarkConfig) -> str:
     """Return the protocol table and, if run, the cross-dataset table."""
     from motionte_ros import evaluate
+    coverage = results.get('coverage') or {}
+    scored = coverage.get('scored_actions', list(config.actions))
+    covers = f'{len(scored)} of the 15 actions' if set(scored) <= set(ACTIONS) else \
+        f'{len(scored)} actions'
+    absent = len(coverage.get('absent', []))
     text = native.format_results(results, (
         f'Human3.6M, train {list(config.train_subjects)}, test {config.test_subject}, '
         f'{config.input_frames} -> {config.output_frames} frames at {config.fps:g} Hz, '
-        f"{results['train_windows']} training windows"))
+        f"{results['train_windows']} training windows; scored on {covers}"
+        + (f' ({absent} files absent)' if absent else '')))
     if 'cross_dataset' in results:
         cross = results['cross_dataset']
         text += (f"\n\ncross-dataset: CMU-trained checkpoints on {cross['subjects']}, "
@@ -258,9 +323,35 @@ def main(argv: Sequence[str] = None) -> int:
     if args.json:
         write_json(args.json, results)
     if args.png:
-        from motionte_ros import plots
-        curves: Dict[str, Any] = {n: r['average'] for n, r in results['models'].items()}
-        for name, r in results.get('cross_dataset', {}).get('models', {}).items():
-            curves[f'{name} (CMU-trained, standard body)'] = r['average']
-        plots.plot_error_vs_horizon(curves, args.png, title='Human3.6M (S5, 25 Hz)')
+        plot(results, args.png)
     return 0
+
+
+def plot(results: Dict[str, Any], path) -> Path:
+    """Write the error-against-horizon PNG, one panel each for figure_panels(results)."""
+    from motionte_ros import plots
+    return plots.plot_error_panels(figure_panels(results), path, title='Human3.6M')
+
+
+def figure_panels(results: Dict[str, Any]) -> Dict[str, Dict[str, Any]]:
+    """
+    Return {panel title: {curve label: average by horizon}}: protocol and cross-dataset apart.
+
+    They score different joints, bodies and rates, so their curves share no
+    axes.  Only checkpoints are labelled CMU-trained; the baselines have no
+    parameters.
+    """
+    from motionte_ros.models import registry
+    coverage = results.get('coverage') or {}
+    scored = len(coverage.get('scored_actions', results['windows_per_action']))
+    panels = {f"protocol: S5, 32 joints, {results['fps']:g} Hz, {scored} actions":
+              {n: r['average'] for n, r in results['models'].items()}}
+    cross = results.get('cross_dataset')
+    if cross:
+        curves = {}
+        for name, r in cross['models'].items():
+            kind = 'parameter-free' if name in registry.BASELINES else 'CMU-trained'
+            curves[f'{name} ({kind})'] = r['average']
+        panels[f"cross-dataset: standard body, {cross['fps']:g} Hz, "
+               f"{len(cross['windows_per_action'])} actions"] = curves
+    return panels

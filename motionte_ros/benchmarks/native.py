@@ -193,7 +193,9 @@ def fit(spec: ModelSpec, windows_mm: np.ndarray, input_frames: int, output_frame
                          '(augment_yaw and augment_mirror work on the standard body)')
     cpu.use_cpu(tc.num_threads)
     torch.manual_seed(tc.seed)
-    mean_mm = windows_mm.reshape(-1, windows_mm.shape[2], 3).mean(axis=0)  # (J, 3)
+    # (J, 3); a parameter-free baseline may have no training window (an incomplete release).
+    mean_mm = (windows_mm.reshape(-1, windows_mm.shape[2], 3).mean(axis=0) if len(windows_mm)
+               else np.zeros((windows_mm.shape[2], 3)))
     model = build_model(spec, input_frames, output_frames, joint_set)
     history: List[Dict[str, float]] = []
     if not any(p.requires_grad for p in model.parameters()):
@@ -335,15 +337,21 @@ def train_and_score(specs: Sequence[ModelSpec], train_sequences_mm: Sequence[np.
     assert len(set(labels)) == len(labels), f'model labels must be unique, got {labels}'
     trained, training, windows_by_length = {}, {}, {}
 
-    def windows_of(length: int) -> np.ndarray:  # cut once per length
+    def windows_of(length: int, needed: bool = True) -> np.ndarray:  # cut once per length
         if length not in windows_by_length:
-            windows_by_length[length] = training_windows(train_sequences_mm, length,
-                                                         train_stride_frames)
+            try:
+                windows_by_length[length] = training_windows(train_sequences_mm, length,
+                                                             train_stride_frames)
+            except ValueError:
+                if needed:
+                    raise
+                return np.zeros((0, length, len(joint_set.used), 3))
         return windows_by_length[length]
 
     for spec in specs:
         observed = spec.input_frames or input_frames
-        windows = windows_of(observed + output_frames)
+        # The parameter-free baselines score without any training window.
+        windows = windows_of(observed + output_frames, spec.model not in registry.BASELINES)
         entry = fit(spec, windows, observed, output_frames, joint_set, progress)
         trained[spec.name] = entry
         training[spec.name] = {'model': spec.model, 'model_config': _model_config(entry),
@@ -357,7 +365,7 @@ def train_and_score(specs: Sequence[ModelSpec], train_sequences_mm: Sequence[np.
             save_model(Path(save_dir) / f'{spec.name}.pt', spec, entry, joint_set)
     results = score(trained, test_windows_mm, input_frames, joint_set, fps, horizons_ms)
     results['training'] = training
-    results['train_windows'] = int(len(windows_of(input_frames + output_frames)))
+    results['train_windows'] = int(len(windows_of(input_frames + output_frames, False)))
     return results
 
 
@@ -396,6 +404,8 @@ def format_results(results: Dict[str, Any], title: str) -> str:
                   f"{'':<{width}}" + ''.join(f'{h:>8}' for h in horizons)]
         for key, row in ref['rows'].items():
             lines.append(f'{key:<{width}}' + ''.join(f'{_get(row, h):8.2f}' for h in horizons))
+        if ref.get('note'):
+            lines.append(f"note: {ref['note']}")
     for name, gap in gaps.items():
         lines.append(f'{name:<{width}}' + ''.join(f'{100 * _get(gap, h):+7.1f}%'
                                                   for h in horizons))
