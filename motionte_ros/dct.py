@@ -27,7 +27,8 @@ import torch
 
 def dct_matrix(n: int, dtype: torch.dtype = torch.float32) -> torch.Tensor:
     """Return the orthonormal DCT-II matrix (n, n): coefficients = D @ signal."""
-    assert n > 0, f'DCT length must be positive, got {n}'
+    if not (n > 0):
+        raise ValueError(f'DCT length must be positive, got {n}')
     k = torch.arange(n, dtype=torch.float64).unsqueeze(1)  # (n, 1) frequency
     i = torch.arange(n, dtype=torch.float64).unsqueeze(0)  # (1, n) time
     weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64)

@@ -159,8 +159,9 @@ class LiveEvaluator:
                   positions_m: np.ndarray) -> None:
         """Add one observed pose (J, 3) in metres and score what it completes."""
         positions_m = np.asarray(positions_m, dtype=np.float64)
-        assert positions_m.shape == (len(joint_names), 3), \
-            f'expected ({len(joint_names)}, 3) positions, got {positions_m.shape}'
+        if not (positions_m.shape == (len(joint_names), 3)):
+            raise ValueError(f'expected ({len(joint_names)}, 3) positions, got '
+                             f'{positions_m.shape}')
         body = self._bodies.setdefault(body_id, _Body())
         if body.stamps_ns:
             step = stamp_ns - body.stamps_ns[-1]
@@ -183,9 +184,11 @@ class LiveEvaluator:
                      joint_names: Sequence[str], positions_m: np.ndarray) -> None:
         """Add a forecast (K, J, 3) in metres; frame k is for stamp + (k + 1) * period."""
         positions_m = np.asarray(positions_m, dtype=np.float64)
-        assert positions_m.ndim == 3 and positions_m.shape[1:] == (len(joint_names), 3), \
-            f'expected (K, {len(joint_names)}, 3) forecast, got {positions_m.shape}'
-        assert frame_period_ns > 0, f'frame period must be > 0, got {frame_period_ns}'
+        if not (positions_m.ndim == 3 and positions_m.shape[1:] == (len(joint_names), 3)):
+            raise ValueError(f'expected (K, {len(joint_names)}, 3) forecast, got '
+                             f'{positions_m.shape}')
+        if not (frame_period_ns > 0):
+            raise ValueError(f'frame period must be > 0, got {frame_period_ns}')
         body = self._bodies.setdefault(body_id, _Body())
         body.forecasts[model_name] = body.forecasts.get(model_name, 0) + 1
         pending = body.pending.setdefault(model_name, [])

@@ -36,7 +36,8 @@ SCORED_JOINTS: Tuple[int, ...] = tuple(range(1, skeleton.NUM_JOINTS))  # all but
 
 def horizon_frame(horizon_ms: float, fps: float) -> int:
     """Return the 1-based frame number of a horizon: round(ms * fps / 1000), at least 1."""
-    assert horizon_ms > 0 and fps > 0, f'horizon {horizon_ms} ms and fps {fps} must be > 0'
+    if not (horizon_ms > 0 and fps > 0):
+        raise ValueError(f'horizon {horizon_ms} ms and fps {fps} must be > 0')
     return max(1, int(round(horizon_ms * fps / 1000.0)))
 
 
@@ -44,8 +45,9 @@ def per_joint_error_mm(pred_m, target_m) -> torch.Tensor:
     """Return Euclidean errors (..., J) in mm between (..., J, 3) positions in metres."""
     pred = torch.as_tensor(pred_m, dtype=torch.float64)
     target = torch.as_tensor(target_m, dtype=torch.float64)
-    assert pred.shape == target.shape and pred.shape[-1] == 3, \
-        f'prediction {tuple(pred.shape)} and target {tuple(target.shape)} must match, (..., 3)'
+    if not (pred.shape == target.shape and pred.shape[-1] == 3):
+        raise ValueError(f'prediction {tuple(pred.shape)} and target {tuple(target.shape)} '
+                         f'must match, (..., 3)')
     return 1000.0 * torch.linalg.vector_norm(pred - target, dim=-1)
 
 
@@ -53,7 +55,8 @@ def mpjpe_per_frame_mm(pred_m, target_m, joints: Sequence[int] = SCORED_JOINTS
                        ) -> torch.Tensor:
     """Return MPJPE per predicted frame (T,) in mm, averaged over windows and `joints`."""
     errors = per_joint_error_mm(pred_m, target_m)  # (B, T, J)
-    assert errors.dim() == 3, f'expected (B, T, J, 3) positions, got {tuple(errors.shape)}+3'
+    if not (errors.dim() == 3):
+        raise ValueError(f'expected (B, T, J, 3) positions, got {tuple(errors.shape)}+3')
     return errors[..., list(joints)].mean(dim=(0, 2))
 
 

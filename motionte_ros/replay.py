@@ -85,16 +85,19 @@ class ReplaySource:
     def __post_init__(self):
         """Check that times and positions agree."""
         f = self.positions_m.shape[0]
-        assert self.positions_m.shape == (f, len(self.joint_names), 3), \
-            f'expected (F, {len(self.joint_names)}, 3) positions, got {self.positions_m.shape}'
-        assert self.times_ns.shape == (f,) and f >= 1, \
-            f'expected one time per frame, got {self.times_ns.shape} for {f} frames'
-        assert self.times_ns[0] == 0 and np.all(np.diff(self.times_ns) > 0), \
-            'times must start at 0 and increase strictly'
-        assert self.period_ns > self.times_ns[-1], \
-            f'period {self.period_ns} ns must exceed the last frame time {self.times_ns[-1]}'
-        assert self.confidence is None or self.confidence.shape == (f, len(self.joint_names)), \
-            'confidence must have one value per frame and joint'
+        if not (self.positions_m.shape == (f, len(self.joint_names), 3)):
+            raise ValueError(f'expected (F, {len(self.joint_names)}, 3) positions, got '
+                             f'{self.positions_m.shape}')
+        if not (self.times_ns.shape == (f,) and f >= 1):
+            raise ValueError(f'expected one time per frame, got {self.times_ns.shape} for {f} '
+                             f'frames')
+        if not (self.times_ns[0] == 0 and np.all(np.diff(self.times_ns) > 0)):
+            raise ValueError('times must start at 0 and increase strictly')
+        if not (self.period_ns > self.times_ns[-1]):
+            raise ValueError(f'period {self.period_ns} ns must exceed the last frame time '
+                             f'{self.times_ns[-1]}')
+        if not (self.confidence is None or self.confidence.shape == (f, len(self.joint_names))):
+            raise ValueError('confidence must have one value per frame and joint')
 
 
 def source_from_recording(recording: Recording, body_id: str, frame_id: str,
@@ -106,7 +109,8 @@ def source_from_recording(recording: Recording, body_id: str, frame_id: str,
     if fps != recording.fps:
         positions = resample(positions, recording.fps, fps)
     offset = np.asarray(offset_m, dtype=np.float64)
-    assert offset.shape == (3,), f'offset_m must be (x, y, z), got {offset.shape}'
+    if not (offset.shape == (3,)):
+        raise ValueError(f'offset_m must be (x, y, z), got {offset.shape}')
     num_frames = positions.shape[0]
     times = np.round(np.arange(num_frames) * (NS_PER_S / fps)).astype(np.int64)
     return ReplaySource(body_id=body_id, frame_id=frame_id, joint_names=skeleton.JOINT_NAMES,
@@ -154,7 +158,8 @@ class ReplaySchedule:
     def __init__(self, sources: Sequence[ReplaySource], settings: ReplaySettings,
                  start_stamp_ns: int = 0):
         """Start every source at `settings.start_offset_s`; stamps begin at `start_stamp_ns`."""
-        assert sources, 'nothing to replay'
+        if not sources:
+            raise ValueError('nothing to replay')
         self._sources = list(sources)
         self._settings = settings
         offset_ns = int(round(settings.start_offset_s * NS_PER_S))

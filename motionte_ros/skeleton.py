@@ -118,7 +118,7 @@ def rest_pose_m() -> np.ndarray:
 
 def bone_lengths_of(positions_m: np.ndarray) -> np.ndarray:
     """Return the parent-child distances of poses, (..., 24) metres (0 for the root)."""
-    assert positions_m.shape[-2:] == (NUM_JOINTS, 3), \
-        f'expected (..., {NUM_JOINTS}, 3) positions, got {positions_m.shape}'
+    if not (positions_m.shape[-2:] == (NUM_JOINTS, 3)):
+        raise ValueError(f'expected (..., {NUM_JOINTS}, 3) positions, got {positions_m.shape}')
     parents = np.array([max(p, 0) for p in PARENTS])
     return np.linalg.norm(positions_m - positions_m[..., parents, :], axis=-1)

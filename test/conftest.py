@@ -29,6 +29,11 @@ os.environ.setdefault('ROS_LOG_DIR', str(Path(__file__).resolve().parents[1]
 os.environ.setdefault('MPLBACKEND', 'Agg')
 
 
+def pytest_configure(config):
+    """Register the markers: `slow` tests run in CI (scripts/test.sh runs everything)."""
+    config.addinivalue_line('markers', 'slow: a smoke test of a minute or more; CI runs it')
+
+
 @pytest.fixture(scope='session')
 def tiny_checkpoint(tmp_path_factory):
     """Return the path of a tiny H-TE checkpoint trained on synthetic motion (seconds)."""

@@ -50,7 +50,7 @@ def test_idct_inverts_dct_along_any_dim():
 
 
 def test_dct_rejects_empty_length():
-    with pytest.raises(AssertionError, match='positive'):
+    with pytest.raises(ValueError, match='positive'):
         dct.dct_matrix(0)
 
 
@@ -61,7 +61,7 @@ def test_registered_baselines_map_windows_to_windows(name):
     y = model(torch.randn(5, 12, 24, 3) * 0.1)
     assert y.shape == (5, 7, 24, 3)
     assert registry.name_of(model) == name
-    with pytest.raises(AssertionError, match='expected input'):
+    with pytest.raises(ValueError, match='expected input'):
         model(torch.zeros(5, 11, 24, 3))
     with pytest.raises(ValueError, match='unknown keys'):
         registry.build(name, {'no_such_field': 1})

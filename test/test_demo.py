@@ -41,8 +41,8 @@ def long_bvh(folder: Path, name: str = '16_15.bvh', frame_time: str = None) -> P
     return path
 
 
-def long_amc(folder: Path, name: str = '16_15.amc') -> Path:
-    """Write the 07_03 AMC fixture with its frames repeated and renumbered."""
+def long_amc(folder: Path, name: str = '16_15.amc', shift_frames: int = 0) -> Path:
+    """Write the 07_03 AMC fixture with its frames repeated (from `shift_frames` on)."""
     lines = (FIXTURES / 'asfamc' / '07' / '07_03.amc').read_text().splitlines()
     first = next(i for i, line in enumerate(lines) if line.strip().isdigit())
     header, body = lines[:first], lines[first:]
@@ -55,6 +55,8 @@ def long_amc(folder: Path, name: str = '16_15.amc') -> Path:
         else:
             block.append(line)
     frames.append(block)
+    shift = shift_frames % len(frames)
+    frames = frames[shift:] + frames[:shift]
     out = list(header)
     for k, block in enumerate(frames * REPEATS, start=1):
         out += [str(k)] + block

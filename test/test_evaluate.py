@@ -51,7 +51,7 @@ def test_mpjpe_against_hand_computed_values():
 
 
 def test_mpjpe_rejects_bad_shapes_and_horizons():
-    with pytest.raises(AssertionError, match='must match'):
+    with pytest.raises(ValueError, match='must match'):
         metrics.per_joint_error_mm(np.zeros((2, 24, 3)), np.zeros((2, 23, 3)))
     with pytest.raises(ValueError, match='only 3 frames'):
         metrics.mpjpe_at_horizons_mm(np.zeros((1, 3, 24, 3)), np.zeros((1, 3, 24, 3)), 60,

@@ -147,7 +147,7 @@ def test_horizons_past_the_forecast_and_bad_configs_raise():
         evaluator.summary('0', 'm')
     with pytest.raises(ValueError, match='horizons_ms'):
         LiveEvalConfig(horizons_ms=(0.0,))
-    with pytest.raises(AssertionError, match='forecast'):
+    with pytest.raises(ValueError, match='forecast'):
         evaluator.add_forecast('0', 'm', T0, PERIOD_NS, NAMES, np.zeros((10, 3, 3)))
 
 

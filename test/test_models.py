@@ -63,9 +63,9 @@ def test_default_sizes_follow_the_paper(name):
 @pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
 def test_wrong_input_shape_raises(name):
     model = registry.build(name, SMALL[name])
-    with pytest.raises(AssertionError, match='expected input'):
+    with pytest.raises(ValueError, match='expected input'):
         model(torch.zeros(2, 9, skeleton.NUM_JOINTS, 3))
-    with pytest.raises(AssertionError, match='expected input'):
+    with pytest.raises(ValueError, match='expected input'):
         model(torch.zeros(2, 10, 23, 3))
 
 
@@ -106,7 +106,7 @@ def test_residual_gate_starts_as_the_residual_and_learns_each_outputs_weight(nam
     assert torch.equal(out[:, 3:], torch.zeros_like(out[:, 3:]))
     gated(x).sum().backward()
     assert gated.residual_gate.grad is not None and gated.residual_gate.grad.abs().sum() > 0
-    with pytest.raises(AssertionError, match='residual_gate needs residual'):
+    with pytest.raises(ValueError, match='residual_gate needs residual'):
         registry.build(name, {**SMALL[name], 'residual_gate': True})
 
 
@@ -125,7 +125,7 @@ def test_dct_output_head_predicts_only_the_lowest_frequencies(name):
     with torch.no_grad():
         emitted = model.output(model.features(x)['upper']).view(3, k, -1) / model.input_scale
     torch.testing.assert_close(coefficients[:, :k].reshape(3, k, -1).float(), emitted)
-    with pytest.raises(AssertionError, match='output_dct_coefficients must lie in 0..6'):
+    with pytest.raises(ValueError, match='output_dct_coefficients must lie in 0..6'):
         registry.build(name, {**SMALL[name], 'output_dct_coefficients': 7})
 
 
@@ -227,7 +227,7 @@ def test_classifier_outputs_probabilities():
     p = clf.probabilities(torch.randn(3, 5))
     assert p.shape == (3, 4)
     torch.testing.assert_close(p.sum(dim=1), torch.ones(3))
-    with pytest.raises(AssertionError, match='expected features'):
+    with pytest.raises(ValueError, match='expected features'):
         clf(torch.randn(3, 6))
 
 
@@ -242,7 +242,7 @@ def test_mc_dropout_mean_and_spread():
     assert not model.training  # left in eval mode
     # A model without input dropout has no spread to sample.
     model.input_dropout = 0.0
-    with pytest.raises(AssertionError, match='input dropout'):
+    with pytest.raises(ValueError, match='input dropout'):
         mc_dropout_predict(model, x, num_samples=4)
 
 
@@ -278,7 +278,7 @@ def test_relative_anchor_gives_the_encoder_the_pose_and_the_motion(name):
     relative = torch.cat([(x - last)[:, :-1], last], dim=1)
     torch.testing.assert_close(model.features(x)['bottleneck'],
                                plain.features(relative)['bottleneck'])
-    with pytest.raises(AssertionError, match='needs relative_input'):
+    with pytest.raises(ValueError, match='needs relative_input'):
         registry.build(name, {**SMALL[name], 'relative_anchor': True})
 
 
@@ -298,7 +298,7 @@ def test_anchor_scale_sets_the_anchored_poses_own_units(name):
     window = torch.cat([(x - last)[:, :-1], 0.2 * last], dim=1)
     torch.testing.assert_close(model.features(x)['bottleneck'],
                                plain.features(window)['bottleneck'])
-    with pytest.raises(AssertionError, match='anchor_scale needs relative_anchor'):
+    with pytest.raises(ValueError, match='anchor_scale needs relative_anchor'):
         registry.build(name, {**relative, 'anchor_scale': 2.0})
 
 

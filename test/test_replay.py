@@ -130,7 +130,7 @@ def test_bad_settings_and_inconsistent_sources_raise():
         ReplaySettings(rate_scale=0.0)
     with pytest.raises(ValueError, match='loop_gap_s'):
         ReplaySettings(loop_gap_s=-1.0)
-    with pytest.raises(AssertionError, match='period'):
+    with pytest.raises(ValueError, match='period'):
         ReplaySource(body_id='a', frame_id='w', joint_names=('p',),
                      times_ns=np.array([0, 10]), positions_m=np.zeros((2, 1, 3)), period_ns=10)
     with pytest.raises(ValueError, match='share a stamp'):

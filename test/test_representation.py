@@ -368,7 +368,7 @@ def test_forecast_filmstrip_is_written(tmp_path):
            'truth_m': np.repeat(pose[None], 10, 0), 'prediction_m': np.repeat(pose[None], 10, 0)}
     path = pictures.plot_forecasts([row, row], FPS, 2, 3, tmp_path / 'f.png')
     assert path.is_file() and path.stat().st_size > 1000
-    with pytest.raises(AssertionError, match='no forecasts'):
+    with pytest.raises(ValueError, match='no forecasts'):
         pictures.plot_forecasts([], FPS, 2, 3, tmp_path / 'g.png')
 
 

@@ -33,9 +33,11 @@ def draw_filmstrip(positions_m: np.ndarray, fps: float, num_panels: int = 8,
     Saves a PNG to `path` when given; returns the figure (Agg, no display).
     """
     positions_m = np.asarray(positions_m, dtype=np.float64)
-    assert positions_m.ndim == 3 and positions_m.shape[1:] == (skeleton.NUM_JOINTS, 3), \
-        f'expected (F, {skeleton.NUM_JOINTS}, 3) positions, got {positions_m.shape}'
-    assert fps > 0 and num_panels > 0, f'bad fps {fps} or panel count {num_panels}'
+    if not (positions_m.ndim == 3 and positions_m.shape[1:] == (skeleton.NUM_JOINTS, 3)):
+        raise ValueError(f'expected (F, {skeleton.NUM_JOINTS}, 3) positions, got '
+                         f'{positions_m.shape}')
+    if not (fps > 0 and num_panels > 0):
+        raise ValueError(f'bad fps {fps} or panel count {num_panels}')
     num_frames = positions_m.shape[0]
     frames = np.unique(np.linspace(0, num_frames - 1, min(num_panels, num_frames)).round()
                        .astype(int))

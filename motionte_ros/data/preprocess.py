@@ -39,9 +39,10 @@ def resample(positions: np.ndarray, fps_in: float, fps_out: float) -> np.ndarray
     two time grids meet.  Output frame k is at time k / fps_out.
     """
     positions = np.asarray(positions)
-    assert fps_in > 0 and fps_out > 0, f'frame rates must be positive, got {fps_in}, {fps_out}'
-    assert positions.ndim >= 1 and positions.shape[0] >= 1, \
-        f'expected (F, ...) with F >= 1, got {positions.shape}'
+    if not (fps_in > 0 and fps_out > 0):
+        raise ValueError(f'frame rates must be positive, got {fps_in}, {fps_out}')
+    if not (positions.ndim >= 1 and positions.shape[0] >= 1):
+        raise ValueError(f'expected (F, ...) with F >= 1, got {positions.shape}')
     if fps_in == fps_out:
         return positions.copy()
     num_frames = positions.shape[0]
@@ -111,8 +112,8 @@ def interpolation_weights(times_s: np.ndarray, query_times_s: np.ndarray
 
 def remove_root(positions_m: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Subtract the pelvis per frame: (centred (F, J, 3), root_m (F, 3)); rotation is kept."""
-    assert positions_m.ndim == 3 and positions_m.shape[-1] == 3, \
-        f'expected (F, J, 3) positions, got {positions_m.shape}'
+    if not (positions_m.ndim == 3 and positions_m.shape[-1] == 3):
+        raise ValueError(f'expected (F, J, 3) positions, got {positions_m.shape}')
     root_m = positions_m[:, 0].copy()  # (F, 3)
     return positions_m - root_m[:, None], root_m
 
@@ -135,8 +136,8 @@ def denormalize(normalized: np.ndarray, root_m, mean_pose_m: np.ndarray) -> np.n
     Works on any leading shape (..., J, 3); `root_m` broadcasts as (..., 3).
     """
     normalized = np.asarray(normalized)
-    assert mean_pose_m.shape == normalized.shape[-2:], \
-        f'mean pose {mean_pose_m.shape} does not match poses {normalized.shape}'
+    if not (mean_pose_m.shape == normalized.shape[-2:]):
+        raise ValueError(f'mean pose {mean_pose_m.shape} does not match poses {normalized.shape}')
     out = normalized + mean_pose_m
     if root_m is not None:
         out = out + np.asarray(root_m)[..., None, :]

@@ -28,8 +28,9 @@ import numpy as np
 def window_starts(num_frames: int, input_frames: int, output_frames: int,
                   stride_frames: int) -> np.ndarray:
     """Return the start frames (N,) of every full window pair in a recording, 0, stride, ..."""
-    assert input_frames > 0 and output_frames >= 0 and stride_frames > 0, \
-        f'bad window sizes: input {input_frames}, output {output_frames}, stride {stride_frames}'
+    if not (input_frames > 0 and output_frames >= 0 and stride_frames > 0):
+        raise ValueError(f'bad window sizes: input {input_frames}, output {output_frames}, '
+                         f'stride {stride_frames}')
     last = num_frames - input_frames - output_frames
     if last < 0:
         return np.zeros(0, dtype=np.int64)
@@ -44,9 +45,11 @@ class WindowSet:
                  input_frames: int, output_frames: int):
         """Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`."""
         n = len(recording_index)
-        assert frames.ndim == 3, f'expected (T, J, 3) frames, got {frames.shape}'
-        assert len(start_frame) == n and len(labels) == n, \
-            f'{n} recording indices, {len(start_frame)} starts, {len(labels)} labels'
+        if not (frames.ndim == 3):
+            raise ValueError(f'expected (T, J, 3) frames, got {frames.shape}')
+        if not (len(start_frame) == n and len(labels) == n):
+            raise ValueError(f'{n} recording indices, {len(start_frame)} starts, {len(labels)} '
+                             f'labels')
         self.frames = frames                      # (T, J, 3)
         self.recording_offsets = np.asarray(recording_offsets, dtype=np.int64)  # (R,)
         self.recording_index = np.asarray(recording_index, dtype=np.int64)      # (N,)

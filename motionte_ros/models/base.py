@@ -93,7 +93,8 @@ def drop_joints(x: torch.Tensor, p: float) -> torch.Tensor:
     dropout.  One random number per joint and frame is also 3x cheaper
     than per-coordinate dropout, which dominated a CPU training step.
     """
-    assert 0.0 <= p < 1.0, f'dropout probability must lie in [0, 1), got {p}'
+    if not (0.0 <= p < 1.0):
+        raise ValueError(f'dropout probability must lie in [0, 1), got {p}')
     if p == 0.0:
         return x
     keep = torch.rand(x.shape[:-1] + (1,), device=x.device) >= p  # (B, T, J, 1)
@@ -130,29 +131,32 @@ class TemporalEncoder(nn.Module):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
-        assert input_frames > 0 and output_frames > 0, 'frame counts must be positive'
+        if not (input_frames > 0 and output_frames > 0):
+            raise ValueError('frame counts must be positive')
         self.input_frames = input_frames
         self.output_frames = output_frames
         self.residual = residual
         self.input_dropout = input_dropout  # set by the trainer's schedule
-        assert input_scale > 0, f'input scale must be positive, got {input_scale}'
+        if not (input_scale > 0):
+            raise ValueError(f'input scale must be positive, got {input_scale}')
         self.input_scale = input_scale  # network units per metre, of inputs and outputs
         if activation not in ACTIVATIONS:
             raise ValueError(f'unknown activation {activation!r}; expected one of '
                              f'{sorted(ACTIVATIONS)}')
         self.act = ACTIVATIONS[activation]  # every hidden layer but the bottleneck
         self.relative_input = relative_input
-        assert relative_input or not relative_anchor, 'relative_anchor needs relative_input'
+        if not (relative_input or not relative_anchor):
+            raise ValueError('relative_anchor needs relative_input')
         self.relative_anchor = relative_anchor
-        assert anchor_scale >= 0 and (relative_anchor or not anchor_scale), \
-            'anchor_scale needs relative_anchor and must be >= 0'
+        if not (anchor_scale >= 0 and (relative_anchor or not anchor_scale)):
+            raise ValueError('anchor_scale needs relative_anchor and must be >= 0')
         # The anchored pose's weight before input_scale: its own units per metre.
         self.anchor_weight = anchor_scale / input_scale if anchor_scale else 1.0
         self.upper = nn.Linear(bottleneck_units, upper_units)
         # Numbers over time per output coordinate: frames, or the lowest DCT coefficients.
-        assert 0 <= output_dct_coefficients <= output_frames, \
-            f'output_dct_coefficients must lie in 0..{output_frames}, ' \
-            f'got {output_dct_coefficients}'
+        if not (0 <= output_dct_coefficients <= output_frames):
+            raise ValueError(f'output_dct_coefficients must lie in 0..{output_frames}, '
+                             f'got {output_dct_coefficients}')
         self.output_steps = output_dct_coefficients or output_frames
         self.output = nn.Linear(upper_units, self.output_steps * num_joints * 3)
         # (T_out, K) inverse DCT of the lowest K coefficients; None = frames directly.
@@ -160,7 +164,8 @@ class TemporalEncoder(nn.Module):
             :, :output_dct_coefficients].contiguous() if output_dct_coefficients else None,
             persistent=False)
         # Weight of the last observed pose in each output number, learnt from 1.
-        assert residual or not residual_gate, 'residual_gate needs residual'
+        if not (residual or not residual_gate):
+            raise ValueError('residual_gate needs residual')
         self.residual_gate = (nn.Parameter(torch.ones(output_frames, num_joints, 3))
                               if residual_gate else None)
 
@@ -184,9 +189,11 @@ class TemporalEncoder(nn.Module):
     def check_input(self, x: torch.Tensor) -> None:
         """Raise if `x` is not (B, input_frames, num_joints, 3) floating point."""
         expected = (self.input_frames, self.num_joints, 3)
-        assert x.dim() == 4 and tuple(x.shape[1:]) == expected, \
-            f'expected input (B, {expected[0]}, {expected[1]}, 3), got {tuple(x.shape)}'
-        assert x.is_floating_point(), f'expected a floating point input, got {x.dtype}'
+        if not (x.dim() == 4 and tuple(x.shape[1:]) == expected):
+            raise ValueError(f'expected input (B, {expected[0]}, {expected[1]}, 3), got '
+                             f'{tuple(x.shape)}')
+        if not x.is_floating_point():
+            raise ValueError(f'expected a floating point input, got {x.dtype}')
 
     def forward_with_features(self, x: torch.Tensor, dropout: bool = None
                               ) -> Tuple[torch.Tensor, Dict[str, torch.Tensor]]:

@@ -39,8 +39,8 @@ class _Baseline(nn.Module):
 
     def _check(self, x: torch.Tensor) -> None:
         joints = self.config.num_joints
-        assert x.dim() == 4 and tuple(x.shape[2:]) == (joints, 3), \
-            f'expected input (B, T, {joints}, 3), got {tuple(x.shape)}'
+        if not (x.dim() == 4 and tuple(x.shape[2:]) == (joints, 3)):
+            raise ValueError(f'expected input (B, T, {joints}, 3), got {tuple(x.shape)}')
 
 
 class ZeroVelocity(_Baseline):
@@ -58,7 +58,8 @@ class ConstantVelocity(_Baseline):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Map (B, T_in, 24, 3) to x[:, -1] + k (x[:, -1] - x[:, -2]), k = 1..T_out."""
         self._check(x)
-        assert x.shape[1] >= 2, 'constant velocity needs at least two input frames'
+        if not (x.shape[1] >= 2):
+            raise ValueError('constant velocity needs at least two input frames')
         velocity = x[:, -1:] - x[:, -2:-1]  # (B, 1, J, 3) metres per frame
         steps = torch.arange(1, self.output_frames + 1, dtype=x.dtype, device=x.device)
         return x[:, -1:] + steps.view(1, -1, 1, 1) * velocity

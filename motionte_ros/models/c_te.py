@@ -63,8 +63,9 @@ class CTE(TemporalEncoder):
                          output_dct_coefficients=config.output_dct_coefficients,
                          relative_anchor=config.relative_anchor,
                          anchor_scale=config.anchor_scale)
-        assert all(0 < w <= config.input_frames for w in config.filter_widths), \
-            f'filter widths {config.filter_widths} must lie in 1..{config.input_frames}'
+        if not all(0 < w <= config.input_frames for w in config.filter_widths):
+            raise ValueError(f'filter widths {config.filter_widths} must lie in '
+                             f'1..{config.input_frames}')
         self.config = config
         self.convs = nn.ModuleList(
             nn.Conv1d(NUM_COORDS, config.filters_per_width, w) for w in config.filter_widths)

@@ -55,8 +55,9 @@ class ActionClassifier(nn.Module):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         """Map features (B, N) to class logits (B, M)."""
-        assert features.dim() == 2 and features.shape[1] == self.config.input_units, \
-            f'expected features (B, {self.config.input_units}), got {tuple(features.shape)}'
+        if not (features.dim() == 2 and features.shape[1] == self.config.input_units):
+            raise ValueError(f'expected features (B, {self.config.input_units}), got '
+                             f'{tuple(features.shape)}')
         return self.net((features - self.feature_mean) / self.feature_std)
 
     def probabilities(self, features: torch.Tensor) -> torch.Tensor:

@@ -82,11 +82,14 @@ class ResidualGRU(nn.Module):
 
     def __init__(self, config: GRUConfig):
         super().__init__()
-        assert config.input_frames >= 2, 'the GRU needs at least two input frames'
-        assert config.output_frames > 0 and config.num_joints > 0 and config.hidden_units > 0, \
-            f'output_frames, num_joints and hidden_units must be positive, got {config}'
-        assert 1 <= config.frame_step < config.input_frames, \
-            f'frame_step must lie in 1..input_frames - 1, got {config.frame_step}'
+        if not (config.input_frames >= 2):
+            raise ValueError('the GRU needs at least two input frames')
+        if not (config.output_frames > 0 and config.num_joints > 0 and config.hidden_units > 0):
+            raise ValueError(f'output_frames, num_joints and hidden_units must be positive, '
+                             f'got {config}')
+        if not (1 <= config.frame_step < config.input_frames):
+            raise ValueError(f'frame_step must lie in 1..input_frames - 1, got '
+                             f'{config.frame_step}')
         self.config = config
         self.input_frames = config.input_frames
         self.output_frames = config.output_frames
@@ -105,9 +108,11 @@ class ResidualGRU(nn.Module):
     def check_input(self, x: torch.Tensor) -> None:
         """Raise if `x` is not (B, input_frames, num_joints, 3) floating point."""
         expected = (self.input_frames, self.num_joints, 3)
-        assert x.dim() == 4 and tuple(x.shape[1:]) == expected, \
-            f'expected input (B, {expected[0]}, {expected[1]}, 3), got {tuple(x.shape)}'
-        assert x.is_floating_point(), f'expected a floating point input, got {x.dtype}'
+        if not (x.dim() == 4 and tuple(x.shape[1:]) == expected):
+            raise ValueError(f'expected input (B, {expected[0]}, {expected[1]}, 3), got '
+                             f'{tuple(x.shape)}')
+        if not x.is_floating_point():
+            raise ValueError(f'expected a floating point input, got {x.dtype}')
 
     def _encode(self, x: torch.Tensor, dropout) -> torch.Tensor:
         self.check_input(x)

@@ -54,7 +54,8 @@ class STE(TemporalEncoder):
                          output_dct_coefficients=config.output_dct_coefficients,
                          relative_anchor=config.relative_anchor,
                          anchor_scale=config.anchor_scale)
-        assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
+        if not (len(config.hidden_units) >= 1):
+            raise ValueError('S-TE needs at least one hidden layer')
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)
         self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))

@@ -73,9 +73,11 @@ class SiMLPe(nn.Module):
 
     def __init__(self, config: SiMLPeConfig):
         super().__init__()
-        assert config.input_frames > 0 and config.output_frames > 0 and config.num_joints > 0, \
-            f'input_frames, output_frames and num_joints must be positive, got {config}'
-        assert config.blocks >= 0, f'blocks must be >= 0, got {config.blocks}'
+        if not (config.input_frames > 0 and config.output_frames > 0 and config.num_joints > 0):
+            raise ValueError(f'input_frames, output_frames and num_joints must be positive, '
+                             f'got {config}')
+        if not (config.blocks >= 0):
+            raise ValueError(f'blocks must be >= 0, got {config.blocks}')
         self.config = config
         self.input_frames = config.input_frames
         self.output_frames = config.output_frames
@@ -98,9 +100,11 @@ class SiMLPe(nn.Module):
     def check_input(self, x: torch.Tensor) -> None:
         """Raise if `x` is not (B, input_frames, num_joints, 3) floating point."""
         expected = (self.input_frames, self.num_joints, 3)
-        assert x.dim() == 4 and tuple(x.shape[1:]) == expected, \
-            f'expected input (B, {expected[0]}, {expected[1]}, 3), got {tuple(x.shape)}'
-        assert x.is_floating_point(), f'expected a floating point input, got {x.dtype}'
+        if not (x.dim() == 4 and tuple(x.shape[1:]) == expected):
+            raise ValueError(f'expected input (B, {expected[0]}, {expected[1]}, 3), got '
+                             f'{tuple(x.shape)}')
+        if not x.is_floating_point():
+            raise ValueError(f'expected a floating point input, got {x.dtype}')
 
     def _hidden(self, x: torch.Tensor, dropout) -> torch.Tensor:
         self.check_input(x)

@@ -31,9 +31,10 @@ import torch
 def mc_dropout_predict(model, x: torch.Tensor, num_samples: int
                        ) -> Tuple[torch.Tensor, torch.Tensor]:
     """Return the mean (B, T_out, 24, 3) and spread (B, T_out, 24) of N dropout passes."""
-    assert num_samples >= 2, f'need at least 2 samples for a spread, got {num_samples}'
-    assert getattr(model, 'input_dropout', 0.0) > 0.0, \
-        'Monte-Carlo dropout needs a model with input dropout > 0'
+    if not (num_samples >= 2):
+        raise ValueError(f'need at least 2 samples for a spread, got {num_samples}')
+    if not (getattr(model, 'input_dropout', 0.0) > 0.0):
+        raise ValueError('Monte-Carlo dropout needs a model with input dropout > 0')
     b = x.shape[0]
     repeated = x.repeat_interleave(num_samples, dim=0)  # (B * N, T_in, J, 3)
     samples = model(repeated, dropout=True)
@@ -71,7 +72,8 @@ def calibrated_mc_dropout_predict(model, x: torch.Tensor, num_samples: int,
     mean, spread_m = mc_dropout_predict(model, x, num_samples)
     if scale_per_frame is not None:
         scale = torch.as_tensor(scale_per_frame, dtype=spread_m.dtype)
-        assert scale.shape == (spread_m.shape[1],), \
-            f'expected a scale per output frame ({spread_m.shape[1]},), got {tuple(scale.shape)}'
+        if not (scale.shape == (spread_m.shape[1],)):
+            raise ValueError(f'expected a scale per output frame ({spread_m.shape[1]},), got '
+                             f'{tuple(scale.shape)}')
         spread_m = spread_m * scale[None, :, None]
     return mean, spread_m

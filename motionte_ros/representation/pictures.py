@@ -39,6 +39,7 @@ from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.data.dataset import build_dataset, DataConfig
 from motionte_ros.data.filmstrip import draw_filmstrip, LIMB_COLOURS
+from motionte_ros.evaluate import for_windows
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import layer_features
 import numpy as np
@@ -148,7 +149,8 @@ def plot_forecasts(rows: Sequence[Dict[str, Any]], fps: float, past_panels: int,
     """Draw per row past poses (grey), then truth (black) and prediction (red), side view."""
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    assert rows, 'no forecasts to draw'
+    if not rows:
+        raise ValueError('no forecasts to draw')
     cols = past_panels + future_panels
     fig, axes = plt.subplots(len(rows), cols, figsize=(1.25 * cols, 2.3 * len(rows)),
                              dpi=110, squeeze=False)
@@ -251,7 +253,8 @@ def _forecast_picture(model, ds, config, out, fps):
                                     replace=False)):
             x, y = windows.gather([i])
             rec = ds.recordings[int(windows.recording_index[i])]
-            pred = model.eval()(torch.from_numpy(x)).numpy()
+            # The shipped model observes 10 frames: it sees the window's last ones.
+            pred = for_windows(model.eval(), x.shape[1])(torch.from_numpy(x)).numpy()
             mean = rec.mean_pose_m
             rows.append({'title': f"{labels.CLASS_NAMES[label] if label >= 0 else 'other'}\n"
                                   f'{rec.name}', 'past_m': x[0] + mean, 'truth_m': y[0] + mean,
