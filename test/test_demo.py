@@ -142,3 +142,18 @@ def test_the_demo_replays_bvh_and_amc_files_outside_the_index(outside, tmp_path,
     # Played at the rate given: 480 frames last 8 s at 60 Hz (4 s at the AMC default).
     assert f"body '0': {REPEATS * 120} frames, 8.00 s" in replay_log
     _played(out)
+
+
+def test_the_replay_node_names_its_parameters(outside, tmp_path):
+    pytest.importorskip('rclpy')
+    from ros_helpers import node_process
+    folder, asf = outside
+    amc = long_amc(folder)
+    log = tmp_path / 'replay.log'
+    args = ['-m', 'motionte_ros.ros.replay_node', '--ros-args', '-p', f'files:=[{amc}]']
+    with node_process(args, log) as proc:
+        assert proc.wait(timeout=60) == 1
+    assert 'pass parameter asf_path' in log.read_text()
+    with node_process(args + ['-p', f'asf_path:={asf}', '-p', 'fps:=-1.0'], log) as proc:
+        assert proc.wait(timeout=60) == 1
+    assert 'fps must be >= 0' in log.read_text()
