@@ -267,7 +267,8 @@ def test_a_bad_model_file_or_parameter_stops_the_node_at_start_up(tmp_path, mode
     cases = {  # arguments -> what stderr must say
         (f'model_path:={missing}',): f'{missing}: no such checkpoint file',
         (f'model_path:={mismatched}',): f'{mismatched}: not a motionte checkpoint',
-        (f'model_path:={model_path}', 'predict_rate_hz:=-5.0'): 'predict_rate_hz must be > 0',
+        (f'model_path:={model_path}', 'predict_rate_hz:=-5.0'):
+            'predict_rate_hz = -5.0 is outside its range [0.1, 250]',
     }
     procs = {}
     for params, expected in cases.items():  # started together: each imports torch
@@ -284,7 +285,6 @@ def test_a_bad_model_file_or_parameter_stops_the_node_at_start_up(tmp_path, mode
 
 def test_parameters_are_validated_when_set(model_path):
     from motionte_ros.ros.predictor_node import PredictorNode
-    from rclpy.exceptions import ParameterException
     from rclpy.parameter import Parameter
     with ros_context() as context:
         node = PredictorNode(context=context, parameter_overrides=[
@@ -292,7 +292,7 @@ def test_parameters_are_validated_when_set(model_path):
         for descriptor in node.describe_parameters(['model_path', 'marker_horizons_ms']):
             assert descriptor.description
         bad = node.set_parameters([Parameter('marker_horizons_ms', value=[-1.0])])[0]
-        assert not bad.successful and 'positive horizons' in bad.reason
+        assert not bad.successful and 'outside its range' in bad.reason
         good = node.set_parameters([Parameter('marker_horizons_ms', value=[100.0, 300.0])])[0]
         assert good.successful
         frozen = node.set_parameters([Parameter('input_topic', value='other')])[0]
@@ -304,7 +304,7 @@ def test_parameters_are_validated_when_set(model_path):
             Parameter('joint_mapping', value=explicit)])
         assert node.predictor.config.joint_mapping == ('hips',) + ('',) * 23
         node.destroy_node()
-        with pytest.raises(ParameterException, match='unknown tracker preset'):
+        with pytest.raises(ValueError, match='joint_mapping: unknown tracker preset'):
             PredictorNode(context=context, parameter_overrides=[
                 Parameter('model_path', value=str(model_path)),
                 Parameter('joint_mapping', value='kinect_v1')])

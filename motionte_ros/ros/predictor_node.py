@@ -37,60 +37,20 @@ from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
                                     RESET_REASONS)
+from motionte_ros.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
+                                               ParameterSpec, validate_parameter)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
-QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
-
-# name -> (default, description, changeable while running)
-PARAMETERS = {
-    'model_path': ('', 'checkpoint file (.pt); empty: the shipped model in '
-                   'share/motionte_ros/models, else the source tree models/', False),
-    'input_topic': ('skeletons', 'topic of the observed bodies', False),
-    'input_type': ('skeleton', 'message type of input_topic: skeleton (motionte_ros/Skeleton)'
-                   ', kinect_markers (Azure Kinect MarkerArray) or pose_array', False),
-    'joint_mapping': ('standard', 'tracker preset (standard, azure_kinect, zed_body_34, '
-                      'zed_body_38, mediapipe_33) or 24 comma-separated tracker joint names '
-                      'in standard-joint order (a+b averages, empty = missing)', False),
-    'pose_array_joint_order': ('', 'joint names of the PoseArray poses, comma-separated, or '
-                               'a preset name; empty: the joint_mapping preset order', False),
-    'pose_array_body_id': ('0', 'body_id given to PoseArray input', False),
-    'predict_rate_hz': (60.0, 'forecasts per second per body at most', False),
-    'infer_on_input': (True, 'forecast in the input callback when a body is due (low '
-                       'latency); false: in the timer, batched across bodies', False),
-    'marker_horizons_ms': ([200.0, 500.0, 1000.0], 'forecast horizons drawn as markers', True),
-    'markers_rate_hz': (15.0, 'marker updates per second per body, drawn while ~/markers has '
-                        'a subscriber; 0 = no markers', True),
-    'feature_layer': ('bottleneck', "layer published on ~/features ('lower', 'bottleneck', "
-                      "'upper', ...); empty: none", False),
-    'classify': (True, 'publish action estimates on ~/action (needs a classifier)', False),
-    'uncertainty_samples': (0, 'Monte-Carlo dropout passes for the forecast std; 0 = off',
-                            False),
-    'max_bodies': (10, 'bodies tracked at once; the least recently seen is evicted', False),
-    'stale_timeout_s': (1.0, 'a body without data for this long is forgotten', False),
-    'max_gap_s': (0.5, 'a longer gap between two frames of a body resets its buffer', False),
-    'warmup': ('pad', "before a full window: 'pad' with the first frame or 'wait'", False),
-    'extrapolate_root': (False, 'move the root on at its last velocity in forecasts', False),
-    'input_qos': ('sensor_data', 'input QoS: sensor_data (best effort), reliable or '
-                  'best_effort', False),
-    'output_qos': ('reliable', 'output QoS: reliable, best_effort or sensor_data', False),
-    'qos_depth': (100, 'history depth of the input and output queues: messages beyond it '
-                  'are lost unseen when inference falls behind, so keep it above the '
-                  'frames that arrive during one slow inference', False),
-    'num_threads': (1, 'torch CPU threads for inference', False),
-    'release_gpu_libraries': (True, 'page out the CUDA libraries of a CUDA build of torch, '
-                              'which this CPU node never runs (~300 MB of resident memory)',
-                              False),
-}
 
 
 def default_model_path() -> Path:
@@ -103,44 +63,17 @@ def default_model_path() -> Path:
     return found
 
 
-def _names_of(spec: str):
-    """Return a preset name, or the comma-separated entries of an explicit list."""
-    spec = spec.strip()
-    return spec if ',' not in spec else [e.strip() for e in spec.split(',')]
-
-
-def _mapping_spec(spec: str) -> tuple:
-    """Return PredictorConfig.joint_mapping for a joint_mapping parameter value."""
-    names = _names_of(spec)
-    return (names,) if isinstance(names, str) else tuple(names)
-
-
-def validate_parameter(name: str, value) -> str:
-    """Return why `value` is not acceptable for parameter `name` ('' if it is)."""
-    positive = ('predict_rate_hz', 'stale_timeout_s', 'max_gap_s', 'max_bodies',
-                'num_threads', 'qos_depth')
-    if name in positive and not value > 0:
-        return f'{name} must be > 0, got {value}'
-    if name == 'input_type' and value not in INPUT_TYPES:
-        return f'input_type must be one of {INPUT_TYPES}, got {value!r}'
-    if name in ('input_qos', 'output_qos') and value not in QOS_CHOICES:
-        return f'{name} must be one of {QOS_CHOICES}, got {value!r}'
-    if name == 'warmup' and value not in ('pad', 'wait'):
-        return f"warmup must be 'pad' or 'wait', got {value!r}"
-    if name == 'uncertainty_samples' and (value < 0 or value == 1):
-        return 'uncertainty_samples must be 0 (off) or >= 2'
-    if name == 'markers_rate_hz' and value < 0:
-        return 'markers_rate_hz must be >= 0'
-    if name == 'marker_horizons_ms' and (len(value) == 0 or min(value) <= 0):
-        return 'marker_horizons_ms must be a non-empty list of positive horizons'
-    if name == 'joint_mapping':
-        try:
-            trackers.mapping_for(_names_of(value))
-        except ValueError as e:
-            return str(e)
-    if name == 'input_topic' and not value:
-        return 'input_topic must not be empty'
-    return ''
+def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """Return the descriptor of a parameter: its description, range and limits."""
+    descriptor = ParameterDescriptor(description=spec.description, read_only=not spec.dynamic,
+                                     additional_constraints=spec.constraints())
+    if spec.low is not None and isinstance(spec.default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=1)]
+    elif spec.low is not None:  # a float, or each entry of a float list
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    return descriptor
 
 
 def _qos(choice: str, depth: int) -> QoSProfile:
@@ -159,10 +92,14 @@ class PredictorNode(Node):
     def __init__(self, **kwargs):
         """Declare parameters, load the model and wire topics; raise if the model is unusable."""
         super().__init__('motion_predictor', **kwargs)
+        self._refusal = ''  # the on-set callback's last reason, for a start-up error
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description, dynamic) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=not dynamic))
+        for name, spec in PARAMETERS.items():
+            try:
+                self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+            except InvalidParameterValueException as e:  # its text repeats the whole value
+                raise ValueError(self._refusal or self._override_refusal(name)
+                                 or str(e)[:300]) from None
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         cpu.use_cpu(int(p['num_threads']))
         path = Path(p['model_path']) if p['model_path'] else default_model_path()
@@ -177,7 +114,7 @@ class PredictorNode(Node):
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
-            joint_mapping=_mapping_spec(p['joint_mapping'])))
+            joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
                             else ())
@@ -221,7 +158,7 @@ class PredictorNode(Node):
             'libraries paged out)')
 
     def _pose_array_names(self, p):
-        spec = _names_of(p['pose_array_joint_order'] or p['joint_mapping'])
+        spec = names_of(p['pose_array_joint_order'] or p['joint_mapping'])
         if isinstance(spec, str):
             if spec not in trackers.TRACKER_JOINT_NAMES:
                 raise ValueError(f'pose_array_joint_order: unknown preset {spec!r}')
@@ -231,10 +168,16 @@ class PredictorNode(Node):
                              'pose_array_joint_order (the joint name of each pose)')
         return tuple(spec)
 
+    def _override_refusal(self, name: str) -> str:
+        """Return why the start-up value of `name` was refused by its descriptor's range."""
+        override = self._parameter_overrides.get(name)  # rclpy's: command line and files
+        return '' if override is None else validate_parameter(name, override.value)
+
     def _on_set_parameters(self, params) -> SetParametersResult:
         for param in params:
             reason = validate_parameter(param.name, param.value)
             if reason:
+                self._refusal = reason
                 return SetParametersResult(successful=False, reason=reason)
         if hasattr(self, '_params'):
             self._params.update({param.name: param.value for param in params})
