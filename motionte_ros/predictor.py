@@ -53,7 +53,7 @@ RESET_REASONS: Tuple[str, ...] = ('reset_gap', 'reset_backwards', 'reset_frame_i
 DROP_REASONS: Tuple[str, ...] = (
     'empty', 'length_mismatch', 'duplicate_joint_names', 'unknown_joint_names',
     'root_missing', 'bad_stamp', 'future_stamp', 'repeated_stamp', 'too_frequent',
-    'bad_body_id')
+    'bad_body_id', 'bad_frame_id', 'too_many_joints', 'joint_name_too_long', 'too_many_bodies')
 WARMUP_POLICIES: Tuple[str, ...] = ('wait', 'pad')
 MEAN_POSE_POLICIES: Tuple[str, ...] = ('running', 'window')
 
@@ -63,6 +63,8 @@ _ROOT = slice(4 * _J, 4 * _J + 3)
 _ROW = 4 * _J + 3
 _MAX_STAMP_NS = 2 ** 62  # stamps must fit int64 arithmetic
 _MAX_FORGOTTEN = 1000    # evicted body ids kept for forget_stale to report
+_MAX_REFUSED = 256       # new body ids refused while full, remembered to admit on their next frame
+_STR_BYTES = 56          # a cached name's own bytes beyond its characters (object and pointer)
 
 
 @dataclass(frozen=True)
@@ -87,8 +89,13 @@ class PredictorConfig:
     classify: bool = False                # return action probabilities (needs a classifier)
     uncertainty_samples: int = 0          # Monte-Carlo dropout passes; 0 = off, else >= 2
     joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
-    max_name_tuples: int = 64             # joint-name tuples whose index maps are cached
+    max_name_cache_bytes: int = 1 << 20   # joint-name tuples and their maps cached, in bytes
+    max_joints: int = 256                 # frames with more joint names are dropped
     max_body_id_length: int = 256         # longer body ids are dropped
+    max_frame_id_length: int = 256        # longer frame ids are dropped
+    max_joint_name_length: int = 256      # frames with a longer joint name are dropped
+    established_frames: int = 10          # frames since a reset that make a body established
+    max_new_bodies_hz: float = 10.0       # new bodies that may replace others, per second
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
@@ -108,7 +115,12 @@ class PredictorConfig:
             (self.root_velocity_window_s > 0, 'root_velocity_window_s must be > 0'),
             (self.uncertainty_samples == 0 or self.uncertainty_samples >= 2,
              'uncertainty_samples must be 0 (off) or >= 2'),
-            (self.max_name_tuples >= 1, 'max_name_tuples must be >= 1'),
+            (self.max_name_cache_bytes >= 0, 'max_name_cache_bytes must be >= 0'),
+            (self.max_joints >= 1, 'max_joints must be >= 1'),
+            (self.max_frame_id_length >= 0, 'max_frame_id_length must be >= 0'),
+            (self.max_joint_name_length >= 1, 'max_joint_name_length must be >= 1'),
+            (self.established_frames >= 1, 'established_frames must be >= 1'),
+            (self.max_new_bodies_hz > 0, 'max_new_bodies_hz must be > 0'),
             (len(self.joint_mapping) in (1, _J),
              f'joint_mapping must be one preset name or {_J} entries'),
         ]
@@ -149,6 +161,7 @@ class _Body:
         self.rows = np.zeros((capacity, _ROW), dtype=np.float32)
         self.head = 0   # next slot to write
         self.count = 0
+        self.frames = 0  # pushed since the last reset (count stops at the capacity)
         self.mean_m = np.zeros((_J, 3))
         self.mean_count = np.zeros(_J)
         self.last_seen_ns = 0
@@ -159,6 +172,7 @@ class _Body:
     def reset(self, frame_id: str) -> None:
         self.frame_id = frame_id
         self.count = 0
+        self.frames = 0
         self.mean_m[:] = 0.0
         self.mean_count[:] = 0.0
         self.last_forecast_stamp_ns = None
@@ -180,6 +194,7 @@ class _Body:
         self.times_ns[self.head] = stamp_ns
         self.head = (self.head + 1) % len(self.times_ns)
         self.count = min(self.count + 1, len(self.times_ns))
+        self.frames += 1
         # Per-joint running mean over valid observations; an EMA once the count is capped.
         self.mean_count = np.minimum(self.mean_count + valid, mean_max_frames)
         rate = np.where(valid, 1.0 / np.maximum(self.mean_count, 1.0), 0.0)
@@ -213,9 +228,14 @@ class Predictor:
         self.class_names = tuple(checkpoint.class_names)
         self.frame_period_ns = int(round(NS_PER_S / self.fps))
         self._mapping = config.mapping()
-        self._names: 'OrderedDict[tuple, object]' = OrderedDict()  # name tuple -> map or reason
+        self._names: 'OrderedDict[tuple, tuple]' = OrderedDict()  # names -> (map or reason, bytes)
+        self._names_bytes = 0
         self._bodies: 'OrderedDict[str, _Body]' = OrderedDict()    # least recently seen first
         self._forgotten = deque(maxlen=_MAX_FORGOTTEN)  # evicted, until forget_stale reports
+        self.last_stale: Tuple[str, ...] = ()  # the bodies the last forget_stale found stale
+        self._admissions = float(config.max_bodies)  # token bucket of new-body admissions
+        self._admissions_ns: Optional[int] = None    # when it was last filled
+        self._refused: 'OrderedDict[str, None]' = OrderedDict()  # ids refused a slot lately
         window_s = (self.input_frames - 1) / self.fps
         self._capacity = int(math.ceil(window_s * config.max_input_rate_hz)) + 4
         self._min_step_ns = int(NS_PER_S / config.max_input_rate_hz)
@@ -257,23 +277,34 @@ class Predictor:
     # ---------------------------------------------------------------- input
 
     def _compiled(self, joint_names: tuple):
+        """Return the compiled mapping of a name tuple, or why it has none; cached by bytes."""
         try:
-            entry = self._names.get(joint_names)  # only tuples of strings are ever cached
+            cached = self._names.get(joint_names)  # only tuples of strings are ever cached
         except TypeError:  # an unhashable name
             return 'unknown_joint_names'
-        if entry is None:
-            if not all(isinstance(n, str) for n in joint_names):
-                return 'unknown_joint_names'
-            try:
-                entry = trackers.compile_mapping(self._mapping, joint_names)
-            except trackers.MappingError as e:
-                entry = e.reason
-            self._names[joint_names] = entry
-            if len(self._names) > self.config.max_name_tuples:
-                self._names.popitem(last=False)
-        else:
+        if cached is not None:
             self._names.move_to_end(joint_names)
+            return cached[0]
+        if not all(isinstance(n, str) for n in joint_names):
+            return 'unknown_joint_names'
+        if max(map(len, joint_names)) > self.config.max_joint_name_length:
+            return 'joint_name_too_long'
+        try:
+            entry = trackers.compile_mapping(self._mapping, joint_names)
+            size = entry.weights.nbytes + entry.uses.nbytes + entry.available.nbytes
+        except trackers.MappingError as e:
+            entry, size = e.reason, 0
+        size += sum(map(len, joint_names)) + _STR_BYTES * len(joint_names)
+        if size <= self.config.max_name_cache_bytes:  # else used once, not kept
+            self._names[joint_names] = (entry, size)
+            self._names_bytes += size
+            while self._names_bytes > self.config.max_name_cache_bytes:
+                self._names_bytes -= self._names.popitem(last=False)[1][1]
         return entry
+
+    def name_cache_bytes(self) -> int:
+        """Return the bytes held by the cache of joint-name tuples and their mappings."""
+        return self._names_bytes
 
     def _drop(self, reason: str) -> str:
         self.counts['drop/' + reason] += 1
@@ -293,6 +324,13 @@ class Predictor:
         cfg = self.config
         if not isinstance(body_id, str) or len(body_id) > cfg.max_body_id_length:
             return self._drop('bad_body_id')
+        if body_id not in self._bodies and len(self._bodies) >= cfg.max_bodies \
+                and self._first_refusal(body_id):  # before the work on a flood's frames
+            return self._drop('too_many_bodies')
+        if not isinstance(frame_id, str) or len(frame_id) > cfg.max_frame_id_length:
+            return self._drop('bad_frame_id')
+        if len(joint_names) > cfg.max_joints:
+            return self._drop('too_many_joints')
         names = tuple(joint_names)
         if not names:
             return self._drop('empty')
@@ -340,10 +378,8 @@ class Predictor:
             elif stamp_ns - last < self._min_step_ns:
                 return self._drop('too_frequent')
         if body is None:
-            if len(self._bodies) >= cfg.max_bodies:
-                evicted, _ = self._bodies.popitem(last=False)
-                self._forgotten.append(evicted)
-                self.counts['evicted'] += 1
+            if len(self._bodies) >= cfg.max_bodies and not self._make_room(body_id, now_ns):
+                return self._drop('too_many_bodies')
             body = self._bodies[body_id] = _Body(self._capacity, frame_id)
         elif verdict != ACCEPTED:
             body.reset(frame_id)
@@ -356,6 +392,54 @@ class Predictor:
         self.counts['accepted'] += 1
         return verdict
 
+    def _established(self, body: _Body, now_ns: int) -> bool:
+        """Return whether `body` has a track record: established_frames, none a gap ago."""
+        return (body.frames >= self.config.established_frames
+                and now_ns - body.last_seen_ns <= self.config.max_gap_s * NS_PER_S)
+
+    def _first_refusal(self, body_id: str) -> bool:
+        """Return True, remembering `body_id`, if it has not been refused a slot lately."""
+        if body_id in self._refused:
+            return False
+        self._refused[body_id] = None
+        if len(self._refused) > _MAX_REFUSED:
+            self._refused.popitem(last=False)
+        return True
+
+    def _make_room(self, body_id: str, now_ns: int) -> bool:
+        """
+        Evict a body for the new `body_id`; return False (refused) if it may not have a slot.
+
+        A new body gets a slot on its second frame among the last _MAX_REFUSED
+        refused ones (a tracked person streams; a flood of ids, each sent once,
+        never does).  The least recently seen body without a track record then
+        goes (a body with one, idle for longer than max_gap_s, has lost it: its
+        next frame would reset its buffer anyway).  Replacements are
+        rate-limited (max_new_bodies_hz, a burst of max_bodies), so even ids
+        that repeat cannot churn out a body still gathering its track record.
+        """
+        cfg = self.config
+        if self._first_refusal(body_id):
+            return False
+        self._refused.move_to_end(body_id)
+        if self._admissions_ns is not None:
+            elapsed_s = max(now_ns - self._admissions_ns, 0) / NS_PER_S
+            self._admissions = min(self._admissions + elapsed_s * cfg.max_new_bodies_hz,
+                                   float(cfg.max_bodies))
+        self._admissions_ns = now_ns
+        if self._admissions < 1.0:
+            return False
+        victim = next((b for b, body in self._bodies.items()
+                       if not self._established(body, now_ns)), None)
+        if victim is None:
+            return False
+        self._admissions -= 1.0
+        del self._refused[body_id]
+        del self._bodies[victim]
+        self._forgotten.append(victim)
+        self.counts['evicted'] += 1
+        return True
+
     def forget_stale(self, now_ns: int) -> List[str]:
         """Forget bodies unseen for stale_timeout_s; return them and those evicted since."""
         limit_ns = self.config.stale_timeout_s * NS_PER_S
@@ -363,6 +447,7 @@ class Predictor:
         for body_id in stale:
             del self._bodies[body_id]
         self.counts['stale'] += len(stale)
+        self.last_stale = tuple(stale)
         forgotten = list(self._forgotten) + stale
         self._forgotten.clear()
         return forgotten

@@ -315,9 +315,12 @@ def test_bad_frames_are_dropped_and_counted(loaded):
 def test_bodies_are_bounded_and_forgotten_when_stale(loaded):
     predictor = Predictor(loaded, PredictorConfig(max_bodies=3, stale_timeout_s=1.0))
     pose = skeleton.rest_pose_m()
-    for i in range(5):
-        predictor.add_frame(f'p{i}', T0_NS + i, 'w', NAMES, pose, now_ns=T0_NS + i * 10 ** 8)
+    for i in range(5):  # a new body gets a slot when full on its second frame
+        for k in range(2):
+            t_ns = i * 10 ** 8 + k * 10 ** 7
+            predictor.add_frame(f'p{i}', T0_NS + t_ns, 'w', NAMES, pose, now_ns=T0_NS + t_ns)
     assert predictor.body_ids() == ('p2', 'p3', 'p4')
+    assert predictor.counters()['drop/too_many_bodies'] == 2
     # p2 was seen at 0.2 s, p3 at 0.3 s: after 1.25 s only p2 is stale.
     assert predictor.forget_stale(T0_NS + 1_250_000_000) == ['p0', 'p1', 'p2']
     assert predictor.body_ids() == ('p3', 'p4')
@@ -337,15 +340,17 @@ def test_forecast_interval_skips_frames_of_a_faster_stream(loaded):
 
 
 def test_joint_name_maps_are_built_once_per_name_tuple(loaded):
-    predictor = Predictor(loaded, PredictorConfig(max_name_tuples=2))
+    predictor = Predictor(loaded, PredictorConfig(max_name_cache_bytes=16_000))
     stamps = _grid_ns(50)
     window = _motion((stamps - T0_NS) / 1e9)
     _feed(predictor, window, stamps)
     assert len(predictor._names) == 1
-    for i in range(10):  # a flood of distinct name tuples stays bounded
+    one_tuple_bytes = predictor.name_cache_bytes()
+    assert 5_000 < one_tuple_bytes < 8_000  # a (24, 24) float64 matrix and the names
+    for i in range(10):  # a flood of distinct name tuples stays within the bytes
         predictor.add_frame('b', int(stamps[-1]) + 10 ** 8 * (i + 1), 'w',
                             NAMES + (f'extra{i}',), np.vstack([window[-1], [[0, 0, 0]]]))
-    assert len(predictor._names) == 2
+    assert len(predictor._names) == 2 and predictor.name_cache_bytes() <= 16_000
 
 
 _coord = st.one_of(st.floats(-5, 5), st.sampled_from([np.nan, np.inf, -np.inf, 1e30]))

@@ -25,17 +25,20 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from motionte_ros import skeleton  # noqa: E402, I100
-from motionte_ros.msg import MotionForecast  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
 from rcl_interfaces.msg import ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import DescribeParameters, SetParameters  # noqa: E402
-from ros_helpers import node_process, ros_context  # noqa: E402
-from test_predictor_node import _args, _Graph, _motion, NODE  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
+from test_predictor_node import _args, _Graph, _motion, NODE, RELIABLE  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
 NAMES = skeleton.JOINT_NAMES
@@ -60,25 +63,46 @@ class _Streamer:
         self.graph, self.body_id = graph, body_id
         self.motion = _motion(60 * 60)
         self.sent = 0
-        self.start_s = time.monotonic()
+        self.start_s, self.start_ns = time.monotonic(), graph.now_ns()
 
-    def pump(self, until_s: float):
-        """Publish the frames due until `until_s` (monotonic), spinning in between."""
+    def pump(self, until_s: float, attack_hz: float = 0.0, attack=()) -> int:
+        """
+        Publish the frames due until `until_s` (monotonic), spinning in between.
+
+        Beside them, publish the messages of `attack` at `attack_hz`; return how many.
+        """
+        attack, attacked, attack_start_s = iter(attack), 0, time.monotonic()
         while True:
             due_s = self.start_s + self.sent * PERIOD_S
-            if due_s > until_s:
-                return
-            if due_s > time.monotonic():
-                self.graph.executor.spin_once(timeout_sec=max(due_s - time.monotonic(), 0))
-                continue
-            pose = self.motion[self.sent % len(self.motion)]
-            self.graph.pub.publish(conv.skeleton_to_msg(
-                self.graph.now_ns(), 'world', self.body_id, NAMES, pose))
-            self.sent += 1
+            attack_due_s = attack_start_s + attacked / attack_hz if attack_hz else math.inf
+            if min(due_s, attack_due_s) > until_s:
+                return attacked
+            wait_s = min(due_s, attack_due_s) - time.monotonic()
+            if wait_s > 0:
+                self.graph.executor.spin_once(timeout_sec=wait_s)
+            elif attack_due_s < due_s:
+                msg = next(attack, None)
+                if msg is None:
+                    attack_hz = 0.0
+                    continue
+                self.graph.pub.publish(msg)
+                attacked += 1
+            else:
+                # Stamped when due (the capture time): a late publish keeps its spacing.
+                pose = self.motion[self.sent % len(self.motion)]
+                self.graph.pub.publish(conv.skeleton_to_msg(
+                    self.stamp_ns(self.sent), 'world', self.body_id, NAMES, pose))
+                self.sent += 1
 
-    def forecasts_since(self, t_ns: int) -> int:
+    def stamp_ns(self, frame: int) -> int:
+        """Return the stamp of the body's frame number `frame`."""
+        return self.start_ns + round(frame * PERIOD_S * 1e9)
+
+    def forecasts_of(self, first: int, end: int) -> int:
+        """Return how many forecasts came from the body's frames first .. end - 1."""
+        low, high = self.stamp_ns(first), self.stamp_ns(end - 1)
         return sum(1 for m in self.graph.got[MotionForecast] if m.body_id == self.body_id
-                   and conv.time_to_ns(m.header.stamp) >= t_ns)
+                   and low <= conv.time_to_ns(m.header.stamp) <= high)
 
 
 def _call(graph, streamer, client, request, timeout_s=10.0):
@@ -119,13 +143,14 @@ def test_hostile_parameters_are_refused_at_run_time_through_the_parameter_servic
             if shown:
                 assert str(value[-1] if isinstance(value, list) else value) in result.reason
         # The node is unaffected: alive, markers still rate-limited (15 Hz), the body at 60 Hz.
-        t_ns = graph.now_ns()
+        sent = streamer.sent
         markers_before = len(graph.got[MarkerArray])
         streamer.pump(time.monotonic() + 3.0)
         assert proc.poll() is None, log.read_text()
         marker_rate_hz = (len(graph.got[MarkerArray]) - markers_before) / 3.0
         assert 5 < marker_rate_hz < 20, marker_rate_hz
-        assert streamer.forecasts_since(t_ns) >= 0.9 * 60 * 3.0 - 5
+        streamer.pump(time.monotonic() + 0.5)
+        assert streamer.forecasts_of(sent, sent + 180) >= 0.9 * 180
         # A valid change still goes through.
         request = SetParameters.Request(parameters=[ParameterMsg(
             name='marker_horizons_ms', value=_value([100.0, 300.0]))])
@@ -175,3 +200,148 @@ def test_hostile_parameters_stop_the_node_at_start_up_with_one_line(tmp_path, mo
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
+
+
+def _diagnostics(graph) -> dict:
+    """Return the latest /diagnostics values of the predictor, with its level and message."""
+    arrays = graph.got[DiagnosticArray]
+    if not arrays:
+        return {}
+    status = arrays[-1].status[0]
+    return {'level': status.level[0], 'message': status.message,
+            **{kv.key: kv.value for kv in status.values}}
+
+
+def test_a_body_id_flood_does_not_starve_a_real_body(tmp_path, model_path):
+    # The issue's flood was 1 kHz of new ids against max_bodies 10 (1.7 new ids per slot and
+    # real frame); here 500 Hz against 4 slots (2.1), for 3 s instead of 20.
+    # A deep input queue: on a loaded host the node may stall for longer than the default
+    # 100 messages last at 500 Hz; what is measured is what the node does with them.
+    log = tmp_path / 'node.log'
+    params = ('input_qos:=reliable', 'max_bodies:=4', 'qos_depth:=2000')
+    with node_process(_args(model_path, *params), log) as proc, ros_context() as context:
+        graph = _Graph(context)
+        graph.wait_for_node()
+        stamp_ns = graph.now_ns()
+        pose = skeleton.rest_pose_m()
+        flood = [serialize_message(conv.skeleton_to_msg(stamp_ns, 'world', f'flood{i}', NAMES,
+                                                        pose)) for i in range(1500)]
+        streamer = _Streamer(graph)
+        streamer.pump(time.monotonic() + 1.0)  # the real body, established
+        baseline = streamer.sent  # then 3 s without and 3 s with the flood
+        streamer.pump(time.monotonic() + 3.0)
+        sent = streamer.sent
+        flooded = streamer.pump(time.monotonic() + 3.0, attack_hz=500.0, attack=flood)
+        real_frames = streamer.sent - sent
+        streamer.pump(time.monotonic() + 1.5)  # the last forecasts and /diagnostics arrive
+        assert proc.poll() is None, log.read_text()
+        assert flooded >= 1400, flooded
+        rate = streamer.forecasts_of(sent, sent + real_frames) / real_frames
+        baseline_rate = streamer.forecasts_of(baseline, sent) / (sent - baseline)
+        assert rate >= 0.9 * baseline_rate, (rate, baseline_rate)
+        assert spin_until(graph.executor, lambda: int(_diagnostics(graph).get(
+            'drop/too_many_bodies', 0)) >= 0.95 * flooded, 5.0), _diagnostics(graph)
+        values = _diagnostics(graph)
+        assert int(values['bodies_evicted']) <= 4 + 10 * 4, values
+        warned = [a.status[0] for a in graph.got[DiagnosticArray]
+                  if 'max_bodies reached' in a.status[0].message]
+        assert warned and all(s.level[0] == 1 for s in warned)  # WARN while flooded
+        assert 'too_many_bodies (max_bodies (4) reached' in log.read_text()
+        graph.close()
+
+
+def test_joint_name_churn_and_long_strings_are_dropped_and_memory_stays_bounded(
+        tmp_path, model_path):
+    log = tmp_path / 'node.log'
+    params = ('input_qos:=reliable', 'qos_depth:=2000')  # as above
+    with node_process(_args(model_path, *params), log) as proc, ros_context() as context:
+        graph = _Graph(context)
+        graph.wait_for_node()
+        stamp_ns = graph.now_ns()
+        pose = skeleton.rest_pose_m()
+        many = np.vstack([pose, np.zeros((10_000 - 24, 3))])
+        attack = [serialize_message(conv.skeleton_to_msg(  # 10,000 new joint names each
+            stamp_ns, 'world', 'churn', NAMES + tuple(f'j{i}_{k}' for k in range(9976)), many))
+            for i in range(40)]
+        for i in range(30):  # bodies that would be forecast, but for one 1 MB string
+            t_ns = stamp_ns + i * 16_666_667
+            attack.append(serialize_message(conv.skeleton_to_msg(
+                t_ns, 'f' * 1_000_000, 'long_frame', NAMES, pose)))
+            attack.append(serialize_message(conv.skeleton_to_msg(
+                t_ns, 'world', 'long_name', NAMES + ('n' * 1_000_000,),
+                np.vstack([pose, [[0.0, 0.0, 0.0]]]))))
+        streamer = _Streamer(graph)
+        streamer.pump(time.monotonic() + 1.0)
+        baseline = streamer.sent  # then 3 s without and 3 s with the attack
+        streamer.pump(time.monotonic() + 3.0)
+        rss_before_mb = float(_diagnostics(graph)['rss_mb'])
+        sent = streamer.sent
+        attacked = streamer.pump(time.monotonic() + 3.0, attack_hz=40.0, attack=attack)
+        real_frames = streamer.sent - sent
+        streamer.pump(time.monotonic() + 1.5)
+        assert proc.poll() is None, log.read_text()
+        assert attacked == 100
+        expected = {'drop/too_many_joints': 40, 'drop/bad_frame_id': 30,
+                    'drop/joint_name_too_long': 30}
+        assert spin_until(graph.executor, lambda: all(
+            int(_diagnostics(graph).get(k, 0)) == v for k, v in expected.items()), 10.0), \
+            _diagnostics(graph)
+        values = _diagnostics(graph)
+        assert not graph.forecasts('long_frame') and not graph.forecasts('long_name')
+        assert int(values['name_cache_kb']) <= 1024
+        # 40 cached 10,000-name maps held about 120 MB before the limits.
+        assert float(values['rss_mb']) - rss_before_mb < 60, (rss_before_mb, values['rss_mb'])
+        rate = streamer.forecasts_of(sent, sent + real_frames) / real_frames
+        baseline_rate = streamer.forecasts_of(baseline, sent) / (sent - baseline)
+        assert rate >= 0.9 * baseline_rate, (rate, baseline_rate)
+        text = log.read_text()
+        for reason in ('too_many_joints (more than 256 joints)', 'bad_frame_id (frame_id longer',
+                       'joint_name_too_long (a joint name longer'):
+            assert reason in text, text[-3000:]
+        graph.close()
+
+
+def test_a_publisher_that_disappears_is_logged_once_per_body_and_counted(tmp_path, model_path):
+    log = tmp_path / 'node.log'
+    params = ('input_qos:=reliable', 'stale_timeout_s:=0.5')
+    with node_process(_args(model_path, *params), log) as proc, ros_context() as context:
+        graph = _Graph(context)
+        graph.wait_for_node()
+        tracker = rclpy.create_node('vanishing_tracker', context=context)
+        graph.executor.add_node(tracker)
+        graph.pub, own_pub = tracker.create_publisher(Skeleton, '/test/skeletons', RELIABLE), \
+            graph.pub
+        streamer = _Streamer(graph, 'gone')
+        streamer.pump(time.monotonic() + 1.0)
+        assert graph.forecasts('gone')
+        assert spin_until(graph.executor, lambda: _diagnostics(graph).get(
+            'input_publishers') == '2', 5.0)
+        graph.executor.remove_node(tracker)
+        tracker.destroy_node()  # the tracker goes away without a word
+        graph.pub = own_pub
+        assert spin_until(graph.executor, lambda: _diagnostics(graph).get(
+            'input_publishers') == '1' and _diagnostics(graph).get('bodies_stale') == '1', 10.0)
+        spin_until(graph.executor, lambda: False, 1.5)  # no second line for it later
+        assert proc.poll() is None
+        text = log.read_text()
+        assert text.count("body 'gone': no frame for 0.5 s (stale_timeout_s), forgotten") == 1, \
+            text[-3000:]
+        assert '/test/skeletons: 1 publishers (was 2)' in text
+        graph.close()
+
+
+def test_the_skeleton_reader_stops_at_max_joints_and_keeps_no_long_names():
+    pose = skeleton.rest_pose_m()
+    many = conv.skeleton_to_msg(5, 'w', 'b', [f'j{k}' for k in range(10_000)],
+                                np.zeros((10_000, 3)))
+    frame = conv.skeleton_from_serialized(serialize_message(many), max_joints=256)
+    assert len(frame.joint_names) == 10_000 and frame.positions_m.shape == (0, 3)
+    assert frame.body_id == 'b' and frame.stamp_ns == 5
+    assert len(conv.skeleton_from_serialized(serialize_message(many)).joint_names) == 10_000
+    for i in range(3):  # 1 MB names are read, not remembered
+        names = NAMES[:-1] + (f'{i}' * 1_000_000,)
+        frame = conv.skeleton_from_serialized(serialize_message(
+            conv.skeleton_to_msg(5, 'w', 'b', names, pose)), max_joints=256)
+        assert frame.joint_names == names
+    assert sum(map(len, conv._JOINT_NAMES_SEEN)) <= \
+        conv._MAX_JOINT_NAMES_SEEN * conv._MAX_JOINT_NAMES_SEEN_BYTES

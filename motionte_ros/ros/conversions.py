@@ -100,9 +100,10 @@ _CDR_LE = b'\x00\x01'  # encapsulation of little-endian plain CDR, what ROS 2 RM
 # appear in a message) -> the tuple: a tracker sends the same names in every message.
 _JOINT_NAMES_SEEN: 'OrderedDict[bytes, Tuple[str, ...]]' = OrderedDict()
 _MAX_JOINT_NAMES_SEEN = 8
+_MAX_JOINT_NAMES_SEEN_BYTES = 8192  # longer joint_names are read each time, not kept
 
 
-def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
+def skeleton_from_serialized(data: bytes, max_joints: Optional[int] = None) -> SkeletonFrame:
     """
     Read a serialized Skeleton (a raw subscription's bytes) into arrays.
 
@@ -110,14 +111,17 @@ def skeleton_from_serialized(data: bytes) -> SkeletonFrame:
     Skeleton))`: little-endian CDR, what the ROS 2 middlewares send, is read
     directly (about 6 us, 16 when the joint names are new, instead of 50-85:
     rclpy builds a Python object per Point); any other encoding goes through
-    rclpy.  Raises ValueError if the bytes are not a Skeleton.
+    rclpy.  Raises ValueError if the bytes are not a Skeleton.  A message
+    with more than `max_joints` joint names is not read further (decoding
+    10,000 names takes milliseconds): its frame has that many empty names and
+    no positions, for the predictor to drop as too_many_joints.
     """
     if bytes(data[:2]) != _CDR_LE:
         try:
             return skeleton_from_msg(deserialize_message(data, Skeleton))
         except Exception as e:  # rclpy raises various types for bad bytes
             raise ValueError(f'not a serialized Skeleton: {e}') from None
-    return _skeleton_from_cdr_le(bytes(data))
+    return _skeleton_from_cdr_le(bytes(data), max_joints)
 
 
 def _cdr_aligned(pos: int, align: int) -> int:
@@ -164,17 +168,24 @@ def _cdr_joint_names(data: bytes, pos: int) -> Tuple[Tuple[str, ...], int]:
             return names, pos + len(raw)
     n, start = _cdr_count(data, pos, 5, 4)  # each name: 4 length bytes and a NUL at least
     names, end = _cdr_strings(data, start, n)
-    _JOINT_NAMES_SEEN[data[pos:end]] = names
+    if end - pos <= _MAX_JOINT_NAMES_SEEN_BYTES:
+        _JOINT_NAMES_SEEN[data[pos:end]] = names
     while len(_JOINT_NAMES_SEEN) > _MAX_JOINT_NAMES_SEEN:
         _JOINT_NAMES_SEEN.popitem(last=False)
     return names, end
 
 
-def _skeleton_from_cdr_le(data: bytes) -> SkeletonFrame:
+def _skeleton_from_cdr_le(data: bytes, max_joints: Optional[int]) -> SkeletonFrame:
     if len(data) < 12:
         raise ValueError(f'Skeleton message truncated: {len(data)} bytes')
     sec, nanosec = struct.unpack_from('<iI', data, 4)  # header.stamp
     (frame_id, body_id), pos = _cdr_strings(data, 12, 2)
+    if max_joints is not None:
+        n, _ = _cdr_count(data, pos, 5, 4)
+        if n > max_joints:
+            return SkeletonFrame(stamp_ns=sec * NS_PER_S + nanosec, frame_id=frame_id,
+                                 body_id=body_id, joint_names=('',) * n,
+                                 positions_m=np.zeros((0, 3)), confidence=None)
     joint_names, pos = _cdr_joint_names(data, pos)
     n, pos = _cdr_count(data, pos, 24, 8)  # geometry_msgs/Point: 3 float64
     positions = np.frombuffer(data, '<f8', 3 * n, pos).reshape(-1, 3).astype(np.float64)

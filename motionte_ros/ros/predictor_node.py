@@ -51,6 +51,7 @@ from visualization_msgs.msg import MarkerArray
 
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
+MAX_STALE_LOGGED = 5  # stale bodies named in the log per timer tick; the rest counted
 
 
 def default_model_path() -> Path:
@@ -129,7 +130,8 @@ class PredictorNode(Node):
         # rclpy's message objects); the other types are deserialized by rclpy.
         self._raw_input = p['input_type'] == 'skeleton'
         msg_type, self._to_frames = {
-            'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(data),)),
+            'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(
+                data, self.predictor.config.max_joints),)),
             'kinect_markers': (MarkerArray, lambda msg: conv.kinect_markers_to_frames(
                 msg, trackers.TRACKER_JOINT_NAMES['azure_kinect'])),
             'pose_array': (PoseArray, lambda msg: (conv.pose_array_to_frame(
@@ -149,6 +151,8 @@ class PredictorNode(Node):
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
         self._node_drops: Counter = Counter()  # messages dropped before the predictor
+        self._diag_counts: Dict[str, int] = {}  # the counters at the last /diagnostics
+        self._publishers = 0  # publishers of input_topic at the last /diagnostics
         released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
@@ -238,9 +242,12 @@ class PredictorNode(Node):
         return msgs
 
     def _ingest(self, frame: conv.SkeletonFrame, arrival_ns: int) -> bool:
+        evicted = self.predictor.counts['evicted']
         verdict = self.predictor.add_frame(
             frame.body_id, frame.stamp_ns, frame.frame_id, frame.joint_names,
             frame.positions_m, frame.confidence, now_ns=self._now_ns())
+        if self.predictor.counts['evicted'] != evicted:
+            self._warn('evicted', frame.body_id)
         if verdict != ACCEPTED:
             self._warn(verdict, frame.body_id)
             if verdict not in RESET_REASONS:
@@ -248,10 +255,27 @@ class PredictorNode(Node):
         self._arrival_ns[frame.body_id] = arrival_ns
         return True
 
+    def _hint(self, reason: str) -> str:
+        """Return what a warning about `reason` adds: the limit hit, the parameter to change."""
+        cfg = self.predictor.config
+        return {
+            'evicted': f'max_bodies ({cfg.max_bodies}) reached: the least recently seen body '
+                       'without a track record was replaced',
+            'too_many_bodies': f'max_bodies ({cfg.max_bodies}) reached and no body may be '
+                               'replaced yet: a new body needs two frames, and at most '
+                               f'{cfg.max_new_bodies_hz:g} a second replace a tracked one',
+            'too_many_joints': f'more than {cfg.max_joints} joints',
+            'joint_name_too_long': f'a joint name longer than {cfg.max_joint_name_length} '
+                                   'characters',
+            'bad_frame_id': f'frame_id longer than {cfg.max_frame_id_length} characters',
+            'bad_body_id': f'body_id longer than {cfg.max_body_id_length} characters',
+        }.get(reason, '')
+
     def _warn(self, reason: str, body_id: str, detail: str = ''):
         now = time.monotonic_ns()
         self._warn_counts[reason] = self._warn_counts.get(reason, 0) + 1
         if now - self._warned_ns.get(reason, -10 ** 18) > WARN_PERIOD_S * 1e9:
+            detail = detail or self._hint(reason)
             what = f'input frame of body {body_id[:64]!r}' if body_id else 'input message'
             self.get_logger().warning(
                 f'{what}: {reason}{" (" + detail[:200] + ")" if detail else ""} '
@@ -283,6 +307,17 @@ class PredictorNode(Node):
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
             self._delete_markers(body_id, self._now_ns())
+        self._log_stale(self.predictor.last_stale)
+
+    def _log_stale(self, stale: tuple):
+        """Log each body that went stale, once (its publisher stopped or lost it)."""
+        timeout_s = self.predictor.config.stale_timeout_s
+        for body_id in stale[:MAX_STALE_LOGGED]:
+            self.get_logger().info(f'body {body_id[:64]!r}: no frame for {timeout_s:g} s '
+                                   '(stale_timeout_s), forgotten; its publisher stopped '
+                                   'or lost it')
+        if len(stale) > MAX_STALE_LOGGED:
+            self.get_logger().info(f'and {len(stale) - MAX_STALE_LOGGED} more bodies stale')
 
     def _publish_forecasts(self, outputs):
         """Publish the forecasts: the latency-critical output, before anything else."""
@@ -340,6 +375,15 @@ class PredictorNode(Node):
         memory = process_memory_mb()
         drops = {k: v for k, v in counts.items() if k.startswith('drop/')}
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
+        # Since the last /diagnostics: a body-id flood (or max_bodies too low) raises the level.
+        evicted, refused = (counts.get(k, 0) - self._diag_counts.get(k, 0)
+                            for k in ('evicted', 'drop/too_many_bodies'))
+        self._diag_counts = dict(counts)
+        publishers = self.count_publishers(self._input_sub.topic_name)
+        if publishers < self._publishers:
+            self.get_logger().info(f'{self._input_sub.topic_name}: {publishers} publishers '
+                                   f'(was {self._publishers})')
+        self._publishers = publishers
 
         def percentile(values, q) -> str:
             return f'{np.percentile(values, q):.3f}' if values else 'nan'
@@ -354,13 +398,18 @@ class PredictorNode(Node):
             'input_to_publish_ms_p99': percentile(self._latency_ms, 99),
             'bodies_evicted': counts.get('evicted', 0),
             'bodies_stale': counts.get('stale', 0),
+            'input_publishers': publishers,
+            'name_cache_kb': f'{self.predictor.name_cache_bytes() / 1024:.0f}',
             'rss_mb': f'{memory["rss_mb"]:.0f}',
             'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
             **drops, **resets,
         }
-        level = 'WARN' if drops else 'OK'
+        level = 'WARN' if drops or evicted else 'OK'
         message = (f'{sum(drops.values())} frames dropped' if drops
                    else f'{values["bodies_tracked"]} bodies tracked')
+        if evicted or refused:
+            message = (f'max_bodies reached: {refused} new bodies refused, {evicted} replaced '
+                       f'in the last second; {message}')
         status = conv.diagnostic_status(f'{self.get_name()}: predictor', level, message,
                                         values)
         self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
