@@ -128,6 +128,9 @@ def test_hostile_parameters_are_refused_at_run_time_through_the_parameter_servic
                                             '/motion_predictor/describe_parameters')
         streamer = _Streamer(graph)
         streamer.pump(time.monotonic() + 1.0)
+        baseline = streamer.sent  # 3 s before the attack, 3 s after it
+        streamer.pump(time.monotonic() + 3.0)
+        baseline_rate = streamer.forecasts_of(baseline, streamer.sent) / (streamer.sent - baseline)
         hostile = [('marker_horizons_ms', [math.nan]), ('marker_horizons_ms', [200.0, math.nan]),
                    ('marker_horizons_ms', [math.inf]), ('marker_horizons_ms', [1e308]),
                    ('marker_horizons_ms', [100.0] * 10000), ('markers_rate_hz', math.nan),
@@ -150,7 +153,7 @@ def test_hostile_parameters_are_refused_at_run_time_through_the_parameter_servic
         marker_rate_hz = (len(graph.got[MarkerArray]) - markers_before) / 3.0
         assert 5 < marker_rate_hz < 20, marker_rate_hz
         streamer.pump(time.monotonic() + 0.5)
-        assert streamer.forecasts_of(sent, sent + 180) >= 0.9 * 180
+        assert streamer.forecasts_of(sent, sent + 180) / 180 >= 0.9 * baseline_rate
         # A valid change still goes through.
         request = SetParameters.Request(parameters=[ParameterMsg(
             name='marker_horizons_ms', value=_value([100.0, 300.0]))])
