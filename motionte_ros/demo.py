@@ -161,6 +161,8 @@ def run(source: Optional[str], duration_s: float, out_dir: Path,
         while not replay.saw('playing') and time.monotonic() - started < 90:
             if any(p.proc.poll() is not None for p in processes.values()):
                 break
+            if processes['predictor_node'].saw('configure failed'):
+                break  # alive but unconfigured (bad model or parameter): nothing will play
             time.sleep(0.1)
         if replay.saw('playing'):
             print(f'replay started after {time.monotonic() - started:.1f} s; running '

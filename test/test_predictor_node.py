@@ -15,8 +15,6 @@
 """The predictor node in its own process, over real DDS: inputs, outputs, bad input, exits."""
 
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -260,28 +258,6 @@ def test_pose_array_input_with_sensor_data_qos(tmp_path, model_path):
         graph.close()
 
 
-def test_a_bad_model_file_or_parameter_stops_the_node_at_start_up(tmp_path, model_path):
-    missing = tmp_path / 'missing.pt'
-    mismatched = tmp_path / 'mismatched.pt'
-    torch.save({'format': 'something else'}, mismatched)
-    cases = {  # arguments -> what stderr must say
-        (f'model_path:={missing}',): f'{missing}: no such checkpoint file',
-        (f'model_path:={mismatched}',): f'{mismatched}: not a motionte checkpoint',
-        (f'model_path:={model_path}', 'predict_rate_hz:=-5.0'): 'predict_rate_hz must be > 0',
-    }
-    procs = {}
-    for params, expected in cases.items():  # started together: each imports torch
-        args = [sys.executable, *NODE, '--ros-args']
-        for p in params:
-            args += ['-p', p]
-        procs[expected] = subprocess.Popen(args, stdout=subprocess.PIPE,
-                                           stderr=subprocess.PIPE, text=True)
-    for expected, proc in procs.items():
-        _, stderr = proc.communicate(timeout=60)
-        assert proc.returncode == 1, stderr
-        assert expected in stderr
-
-
 def test_parameters_are_validated_when_set(model_path):
     from motionte_ros.ros.predictor_node import PredictorNode
     from rclpy.exceptions import ParameterException
@@ -304,10 +280,18 @@ def test_parameters_are_validated_when_set(model_path):
             Parameter('joint_mapping', value=explicit)])
         assert node.predictor.config.joint_mapping == ('hips',) + ('',) * 23
         node.destroy_node()
-        with pytest.raises(ParameterException, match='unknown tracker preset'):
+        # A bad start-up value: the node stays unconfigured with the reason (see
+        # test_predictor_lifecycle.py for the same over DDS).
+        node = PredictorNode(context=context, parameter_overrides=[
+            Parameter('model_path', value=str(model_path)),
+            Parameter('joint_mapping', value='kinect_v1')])
+        assert node.lifecycle_state() == 'unconfigured'
+        assert 'unknown tracker preset' in node._error
+        node.destroy_node()
+        # A value of the wrong type is refused by rclpy itself: no node at all.
+        with pytest.raises(ParameterException):
             PredictorNode(context=context, parameter_overrides=[
-                Parameter('model_path', value=str(model_path)),
-                Parameter('joint_mapping', value='kinect_v1')])
+                Parameter('predict_rate_hz', value='fast')])
 
 
 def test_marker_building_and_tracker_message_parsing():

@@ -21,6 +21,13 @@ input callback when the body is due (lowest input-to-forecast latency); a
 timer at predict_rate_hz forgets stale bodies, and with infer_on_input off it
 runs the inference for every body with new data, batched.  Parameters:
 config/predict.yaml; see docs/predictor.md.
+
+A managed (lifecycle) node: configure validates the parameters and loads the
+model, activate subscribes and starts inference, deactivate unsubscribes (no
+inference, no CPU spent on input), cleanup frees the model, shutdown exits
+the process with status 0.  A failed configure leaves the node unconfigured,
+alive, with the error in its log and on /diagnostics.  With `autostart`
+(default) the node configures and activates itself at start-up.
 """
 
 from collections import Counter, deque
@@ -42,17 +49,21 @@ from motionte_ros.ros.spin import run_node
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.node import Node
+from rclpy.lifecycle import Node as LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
 INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
 QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
+EXIT_DELAY_S = 0.2   # after the shutdown transition: time to answer change_state, then exit
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
 
-# name -> (default, description, changeable while running)
+# name -> (default, description, changeable while configured); the others can
+# be set while the node is unconfigured and take effect at the next configure.
 PARAMETERS = {
+    'autostart': (True, 'configure and activate at start-up; false: stay unconfigured until '
+                  'a lifecycle manager (or the launch file) calls ~/change_state', False),
     'model_path': ('', 'checkpoint file (.pt); empty: the shipped model in '
                    'share/motionte_ros/models, else the source tree models/', False),
     'input_topic': ('skeletons', 'topic of the observed bodies', False),
@@ -153,17 +164,56 @@ def _qos(choice: str, depth: int) -> QoSProfile:
     return QoSProfile(depth=depth, reliability=reliability)
 
 
-class PredictorNode(Node):
+class PredictorNode(LifecycleNode):
     """Forecast every tracked body's motion with a temporal encoder."""
 
     def __init__(self, **kwargs):
-        """Declare parameters, load the model and wire topics; raise if the model is unusable."""
+        """Declare parameters and the diagnostics; with autostart, configure and activate."""
         super().__init__('motion_predictor', **kwargs)
+        self.checkpoint = None
+        self.predictor = None
+        self._params = None
+        self._input_sub = None
+        self._predict_timer = None
+        self._error = ''  # why the last transition failed, until one succeeds
+        self._declaring = True  # overrides are validated by configure, which reports them
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, (default, description, dynamic) in PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=not dynamic))
+                description=description + ('' if dynamic else ' (set while unconfigured)')))
+        self._declaring = False
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.get_parameter('autostart').value:
+            self.trigger_configure()
+            if self.lifecycle_state() == 'inactive':
+                self.trigger_activate()
+
+    def lifecycle_state(self) -> str:
+        """Return the label of the current lifecycle state ('unconfigured', 'active', ...)."""
+        return self._state_machine.current_state[1]
+
+    # --------------------------------------------------------- lifecycle
+
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Validate the parameters and load the model; FAILURE (unconfigured) if unusable."""
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        try:
+            for name, value in p.items():
+                reason = validate_parameter(name, value)
+                if reason:
+                    raise ValueError(reason)
+            self._configure(p)
+        except (checkpoint.CheckpointError, ValueError) as e:
+            return self._failed('configure', e)
+        except Exception as e:  # noqa: B902 - a bug: logged, rclpy makes it ERROR -> on_error
+            self._failed('configure', e)
+            raise
+        self._error = ''
+        return TransitionCallbackReturn.SUCCESS
+
+    def _configure(self, p: dict):
+        """Load the model and make the predictor and the publishers from parameters `p`."""
         cpu.use_cpu(int(p['num_threads']))
         path = Path(p['model_path']) if p['model_path'] else default_model_path()
         self.checkpoint = checkpoint.load(path)
@@ -171,6 +221,8 @@ class PredictorNode(Node):
         if p['classify'] and self.checkpoint.classifier is None:
             self.get_logger().warning(f'{path} has no action classifier: ~/action is off')
             p['classify'] = False
+        self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
+                            else ())
         self.predictor = Predictor(self.checkpoint, PredictorConfig(
             max_bodies=p['max_bodies'], stale_timeout_s=p['stale_timeout_s'],
             max_gap_s=p['max_gap_s'], warmup=p['warmup'],
@@ -179,30 +231,24 @@ class PredictorNode(Node):
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
             joint_mapping=_mapping_spec(p['joint_mapping'])))
         self._params = p
-        self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
-                            else ())
         out_qos = _qos(p['output_qos'], p['qos_depth'])
-        self._forecast_pub = self.create_publisher(MotionForecast, '~/forecast', out_qos)
-        self._features_pub = self.create_publisher(MotionFeatures, '~/features', out_qos)
-        self._action_pub = self.create_publisher(ActionEstimate, '~/action', out_qos)
-        self._markers_pub = self.create_publisher(MarkerArray, '~/markers', out_qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._forecast_pub = self.create_lifecycle_publisher(MotionForecast, '~/forecast',
+                                                             out_qos)
+        self._features_pub = self.create_lifecycle_publisher(MotionFeatures, '~/features',
+                                                             out_qos)
+        self._action_pub = self.create_lifecycle_publisher(ActionEstimate, '~/action', out_qos)
+        self._markers_pub = self.create_lifecycle_publisher(MarkerArray, '~/markers', out_qos)
         # Skeleton input arrives serialized and is read straight into arrays
         # (conv.skeleton_from_serialized: about 6 us, against 50-85 us through
         # rclpy's message objects); the other types are deserialized by rclpy.
         self._raw_input = p['input_type'] == 'skeleton'
-        msg_type, self._to_frames = {
+        self._msg_type, self._to_frames = {
             'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(data),)),
             'kinect_markers': (MarkerArray, lambda msg: conv.kinect_markers_to_frames(
                 msg, trackers.TRACKER_JOINT_NAMES['azure_kinect'])),
             'pose_array': (PoseArray, lambda msg: (conv.pose_array_to_frame(
                 msg, self._pose_names, p['pose_array_body_id']),)),
         }[p['input_type']]
-        self._input_sub = self.create_subscription(msg_type, p['input_topic'], self._on_input,
-                                                   _qos(p['input_qos'], p['qos_depth']),
-                                                   raw=self._raw_input)
-        self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
-        self.create_timer(1.0, self._publish_diagnostics)
         self._arrival_ns: Dict[str, int] = {}     # body -> monotonic arrival of its newest frame
         self._marker_ns: Dict[str, int] = {}      # body -> monotonic time of its last markers
         self._markers_of: Dict[str, Tuple[str, int]] = {}  # body -> (frame_id, marker count)
@@ -220,6 +266,75 @@ class PredictorNode(Node):
             f'resident memory {process_memory_mb()["rss_mb"]:.0f} MB ({released_mb:.0f} MB of GPU '
             'libraries paged out)')
 
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Subscribe to the input and start the timer: inference runs from now on."""
+        p = self._params
+        self._input_sub = self.create_subscription(self._msg_type, p['input_topic'],
+                                                   self._on_input,
+                                                   _qos(p['input_qos'], p['qos_depth']),
+                                                   raw=self._raw_input)
+        self._predict_timer = self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
+        self.get_logger().info(f'active: forecasting {p["input_topic"]}')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Unsubscribe and stop the timer: no input is taken and nothing is inferred."""
+        self._stop_inference()
+        self.get_logger().info('inactive: input unsubscribed, no inference')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Free the model and the publishers; parameters can be changed again."""
+        self._release()
+        self.get_logger().info('unconfigured: model freed')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """Release everything and end the process shortly after (status 0)."""
+        self._release()
+        self.get_logger().info('finalized: exiting')
+        self.create_timer(EXIT_DELAY_S, lambda: self.context.try_shutdown())
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state) -> TransitionCallbackReturn:
+        """After an unexpected error in a transition: release everything, go unconfigured."""
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _failed(self, transition: str, error: BaseException) -> TransitionCallbackReturn:
+        """Log why `transition` failed and keep it for /diagnostics; return FAILURE."""
+        self._release()
+        self._error = f'{transition} failed: {error}'
+        self.get_logger().error(f'{self._error}; the node stays unconfigured (fix the '
+                                'parameter, then configure again)')
+        self._publish_diagnostics()
+        return TransitionCallbackReturn.FAILURE
+
+    def _stop_inference(self):
+        if self._input_sub is not None:
+            self.destroy_subscription(self._input_sub)
+            self._input_sub = None
+        if self._predict_timer is not None:
+            self.destroy_timer(self._predict_timer)
+            self._predict_timer = None
+
+    def _release(self):
+        """Stop inference, destroy the output publishers and drop the model (idempotent)."""
+        self._stop_inference()
+        for name in ('_forecast_pub', '_features_pub', '_action_pub', '_markers_pub'):
+            pub = getattr(self, name, None)
+            if pub is not None:
+                self.destroy_lifecycle_publisher(pub)
+                setattr(self, name, None)
+        self.checkpoint = None
+        self.predictor = None
+        self._params = None
+
+    def destroy_node(self):
+        """Release the model and the node's entities."""
+        self._release()
+        super().destroy_node()
+
     def _pose_array_names(self, p):
         spec = _names_of(p['pose_array_joint_order'] or p['joint_mapping'])
         if isinstance(spec, str):
@@ -232,11 +347,18 @@ class PredictorNode(Node):
         return tuple(spec)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
+        if self._declaring:  # start-up values: configure validates and reports them
+            return SetParametersResult(successful=True)
         for param in params:
+            if (param.name in PARAMETERS and not PARAMETERS[param.name][2]
+                    and self._params is not None):
+                return SetParametersResult(successful=False, reason=(
+                    f'{param.name} can be set only while the node is unconfigured '
+                    '(deactivate and cleanup first, then configure again)'))
             reason = validate_parameter(param.name, param.value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
-        if hasattr(self, '_params'):
+        if self._params is not None:
             self._params.update({param.name: param.value for param in params})
         return SetParametersResult(successful=True)
 
@@ -252,7 +374,8 @@ class PredictorNode(Node):
         features and actions of all of them follow the last forecast (markers:
         the timer).
         """
-        self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
+        if self._input_sub is not None:  # a message taken just before deactivate
+            self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
 
     def _handle_input(self, msgs: list):
         """Forecast the bodies of `msgs` and of what queues up meanwhile; then side outputs."""
@@ -322,6 +445,8 @@ class PredictorNode(Node):
     # ------------------------------------------------------------- output
 
     def _on_timer(self):
+        if self._input_sub is None:  # deactivated while this tick was due
+            return
         if not self._params['infer_on_input']:
             outputs = self.predictor.step(self._now_ns())
             self._publish_forecasts(outputs)
@@ -392,6 +517,14 @@ class PredictorNode(Node):
                                                                previous[1]))
 
     def _publish_diagnostics(self):
+        state = self.lifecycle_state()
+        if self.predictor is None:
+            level = 'ERROR' if self._error else 'OK'
+            status = conv.diagnostic_status(
+                f'{self.get_name()}: predictor', level, self._error or state,
+                {'lifecycle_state': state})
+            self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
+            return
         counts = self.predictor.counters()
         counts.update({'drop/' + k: v for k, v in self._node_drops.items()})
         memory = process_memory_mb()
@@ -401,6 +534,7 @@ class PredictorNode(Node):
         def percentile(values, q) -> str:
             return f'{np.percentile(values, q):.3f}' if values else 'nan'
         values = {
+            'lifecycle_state': state,
             'bodies_tracked': len(self.predictor.body_ids()),
             'frames_accepted': counts.get('accepted', 0),
             'forecasts': counts.get('forecasts', 0),
@@ -418,13 +552,16 @@ class PredictorNode(Node):
         level = 'WARN' if drops else 'OK'
         message = (f'{sum(drops.values())} frames dropped' if drops
                    else f'{values["bodies_tracked"]} bodies tracked')
+        if state != 'active':
+            message = f'{state}: {message}'
+
         status = conv.diagnostic_status(f'{self.get_name()}: predictor', level, message,
                                         values)
         self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
 
 
 def main(args=None) -> int:
-    """Run the predictor node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start."""
+    """Run the predictor node until SIGINT, SIGTERM or its shutdown transition (exit 0)."""
     return run_node(PredictorNode, 'motion_predictor',
                     (checkpoint.CheckpointError, ValueError, ParameterException), args)
 
