@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 import importlib.metadata
 import json
 from pathlib import Path
+import pickle
+import re
 from typing import Any, Dict, Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
@@ -144,10 +146,11 @@ def read_raw(path) -> Dict[str, Any]:
         raise CheckpointError(path, 'no such checkpoint file')
     try:
         blob = torch.load(path, map_location='cpu', weights_only=True)
+    except pickle.UnpicklingError as e:  # weights_only refused an object: never run it
+        raise CheckpointError(path, _refused_objects(str(e))) from None
     except Exception as e:  # noqa: B902 - any failure of an untrusted file is the same error
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise CheckpointError(path, 'not a loadable plain-data checkpoint (torch.load with '
-                              f'weights_only=True refused it): {first}') from e
+        raise CheckpointError(path, f'not a loadable checkpoint file ({first[:200]})') from None
     if not isinstance(blob, dict) or blob.get('format') != FORMAT:
         raise CheckpointError(path, f'not a motionte checkpoint (no format={FORMAT!r} entry)')
     version = blob.get('format_version')
@@ -159,6 +162,15 @@ def read_raw(path) -> Dict[str, Any]:
     if missing:
         raise CheckpointError(path, f'checkpoint lacks entries {missing}')
     return blob
+
+
+def _refused_objects(torch_message: str) -> str:
+    """Return the package's reason for a file that holds pickled objects, not plain data."""
+    found = re.search(r'GLOBAL ([\w.]+)', torch_message)
+    what = f' ({found.group(1)})' if found else ''
+    return (f'not a plain-data checkpoint: it holds pickled Python objects{what}, which '
+            'this package never loads (files are data, not code); make the checkpoint with '
+            'motionte_ros.checkpoint.save (motionte train)')
 
 
 def load(path) -> LoadedCheckpoint:

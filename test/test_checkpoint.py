@@ -130,14 +130,25 @@ def test_malicious_pickle_is_refused(tmp_path, monkeypatch):
     path = tmp_path / 'evil.pt'
     with path.open('wb') as f:
         pickle.dump({'format': checkpoint.FORMAT, 'payload': _Exploit()}, f)
-    with pytest.raises(checkpoint.CheckpointError, match='evil.pt: not a loadable'):
+    with pytest.raises(checkpoint.CheckpointError, match='evil.pt: not a plain-data') as raw:
         checkpoint.load(path)
     assert not (tmp_path / 'pwned').exists()
     torch.save({'format': checkpoint.FORMAT, 'payload': _Exploit()}, tmp_path / 'evil2.pt')
     assert not (tmp_path / 'pwned').exists()  # torch.save itself ran nothing
-    with pytest.raises(checkpoint.CheckpointError, match='evil2.pt: not a loadable'):
+    with pytest.raises(checkpoint.CheckpointError, match='evil2.pt: not a plain-data') as saved:
         checkpoint.load(tmp_path / 'evil2.pt')
     assert not (tmp_path / 'pwned').exists()
+    # The package's own one line, never torch's advice to turn weights_only off.
+    for error in (raw.value, saved.value):
+        message = str(error)
+        assert '\n' not in message and 'weights_only' not in message
+        assert 'trusted source' not in message and 'checkpoint.save' in message
+    assert 'posix.system' in str(saved.value) or 'os.system' in str(saved.value)
+    garbage = tmp_path / 'garbage.pt'
+    garbage.write_bytes(b'PK\x03\x04 not really a zip file')
+    with pytest.raises(checkpoint.CheckpointError, match='garbage.pt: not a loadable') as bad:
+        checkpoint.load(garbage)
+    assert '\n' not in str(bad.value) and 'weights_only' not in str(bad.value)
 
 
 def test_checkpoint_without_classifier(tmp_path):
