@@ -13,84 +13,92 @@
 # limitations under the License.
 
 """
-Launch the predictor (config/predict.yaml), optionally with replay, evaluator and RViz.
+Launch the predictor only (a lifecycle node), beside a live tracker; optionally RViz.
 
-    ros2 launch motionte_ros predict.launch.py                     # replay the shipped clip
-    ros2 launch motionte_ros predict.launch.py use_replay:=false input_topic:=/tracker/bodies
-    ros2 launch motionte_ros predict.launch.py recording:=/data/walk.bvh rviz:=true
+    ros2 launch motionte_ros predict.launch.py input_topic:=/tracker/bodies
+    ros2 launch motionte_ros predict.launch.py namespace:=robot1 rviz:=true
+    ros2 launch motionte_ros predict.launch.py autostart:=false   # a lifecycle manager drives it
+    ros2 launch motionte_ros predict.launch.py --show-args
 
-Parameters come from config/predict.yaml, config/replay.yaml and
-config/evaluator.yaml, the files scripts/demo.sh uses; a launch argument
-left empty keeps the file's value.
+No replay and no evaluator: the demo graph is demo.launch.py.  With
+autostart (default) this launch configures the predictor, activates it once
+it is inactive, and shuts down if configure fails (bad model or parameter).
+The predictor is required: when its process ends, the launch shuts down.
+The plan (arguments, parameters, RViz config) is motionte_ros/ros/launch_plan.py.
 """
 
-import os
+from pathlib import Path
+import tempfile
 
-from ament_index_python.packages import get_package_share_directory
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import (DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction,
+                            RegisterEventHandler)
+from launch.event_handlers import OnProcessExit
+from launch.events import matches_action, Shutdown
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
-
-PACKAGE = 'motionte_ros'
-ARGUMENTS = (
-    ('model', '', 'checkpoint (.pt); empty: the model_path of predict.yaml (the shipped model)'),
-    ('input_topic', '', 'Skeleton topic; empty: the topics in the config files (skeletons)'),
-    ('namespace', '', 'namespace of every node'),
-    ('use_replay', 'true', 'also start the replay node (and the evaluator)'),
-    ('recording', '', 'motion file or rosbag2 folder to replay; empty: replay.yaml files'),
-    ('evaluate', 'true', 'with use_replay: score the forecasts live (evaluator node)'),
-    ('rviz', 'false', 'start rviz2 with config/predict.rviz'),
-)
+from launch_ros.actions import LifecycleNode, Node
+from launch_ros.event_handlers import OnStateTransition
+from launch_ros.events.lifecycle import ChangeState
+from lifecycle_msgs.msg import Transition
+from motionte_ros.ros import launch_plan as plan
 
 
-def _true(value: str) -> bool:
-    return value.strip().lower() in ('true', '1', 'yes', 'on')
+def _action(node: plan.NodePlan):
+    """Return the launch_ros action of a node plan."""
+    kind = LifecycleNode if node.lifecycle else Node
+    return kind(package=node.package, executable=node.executable, name=node.name,
+                namespace=node.namespace, output='screen', parameters=list(node.parameters),
+                arguments=list(node.arguments))
 
 
-def _config(name: str):
-    path = os.path.join(get_package_share_directory(PACKAGE), 'config', name)
-    return [path] if os.path.isfile(path) else []
+def _change_state(node, transition_id):
+    return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node),
+                                       transition_id=transition_id))
+
+
+def predictor_actions(arg: dict, config_dir: Path, autostart: bool) -> list:
+    """Return the predictor, its lifecycle handlers and the shutdown-when-it-exits handler."""
+    predictor = _action(plan.predictor_plan(arg, config_dir))
+    actions = [
+        RegisterEventHandler(OnProcessExit(target_action=predictor, on_exit=[
+            LogInfo(msg='the predictor exited: shutting the launch down'),
+            EmitEvent(event=Shutdown(reason='the predictor (a required node) exited'))])),
+        predictor,
+    ]
+    if autostart:
+        actions += [
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=predictor, start_state='configuring',
+                goal_state='inactive',
+                entities=[_change_state(predictor, Transition.TRANSITION_ACTIVATE)])),
+            RegisterEventHandler(OnStateTransition(
+                target_lifecycle_node=predictor, start_state='configuring',
+                goal_state='unconfigured', entities=[
+                    LogInfo(msg='the predictor failed to configure (see its error above): '
+                            'shutting the launch down'),
+                    EmitEvent(event=Shutdown(reason='the predictor failed to configure'))])),
+            _change_state(predictor, Transition.TRANSITION_CONFIGURE),
+        ]
+    return actions
 
 
 def _nodes(context):
-    arg = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGUMENTS}
-    namespace = arg['namespace']
-    topic = arg['input_topic']
-    predictor = {}
-    if arg['model']:
-        predictor['model_path'] = arg['model']
-    if topic:
-        predictor['input_topic'] = topic
-    nodes = [Node(package=PACKAGE, executable='predictor_node', name='motion_predictor',
-                  namespace=namespace, output='screen',
-                  parameters=_config('predict.yaml') + ([predictor] if predictor else []))]
-    if _true(arg['use_replay']):
-        replay = {}
-        if arg['recording']:
-            replay['files'] = [arg['recording']]
-        if topic:
-            replay['topic'] = topic
-        nodes.append(Node(package=PACKAGE, executable='replay_node', name='motionte_replay',
-                          namespace=namespace, output='screen',
-                          parameters=_config('replay.yaml') + ([replay] if replay else [])))
-        if _true(arg['evaluate']):
-            evaluator = {'skeleton_topic': topic} if topic else {}
-            nodes.append(Node(package=PACKAGE, executable='evaluator_node',
-                              name='motionte_evaluator', namespace=namespace, output='screen',
-                              parameters=_config('evaluator.yaml')
-                              + ([evaluator] if evaluator else [])))
-    if _true(arg['rviz']):
-        rviz_config = os.path.join(get_package_share_directory(PACKAGE), 'config',
-                                   'predict.rviz')
-        nodes.append(Node(package='rviz2', executable='rviz2', namespace=namespace,
-                          arguments=['-d', rviz_config], output='screen'))
-    return nodes
+    arg = {name: LaunchConfiguration(name).perform(context)
+           for name, *_ in plan.PREDICT_ARGUMENTS}
+    config_dir = Path(get_package_share_directory(plan.PACKAGE)) / 'config'
+    actions = []
+    if plan.is_true(arg['rviz']):  # checked first: a missing rviz2 starts no node at all
+        rviz = plan.rviz_plan(arg, config_dir, Path(tempfile.mkdtemp(prefix='motionte_rviz_')),
+                              get_package_prefix)
+        actions.append(_action(rviz))
+    return predictor_actions(arg, config_dir, plan.is_true(arg['autostart'])) + actions
 
 
 def generate_launch_description():
-    """Declare the arguments; the nodes are made once their values are known."""
+    """Declare the arguments (--show-args); the nodes are made once their values are known."""
     return LaunchDescription(
-        [DeclareLaunchArgument(name, default_value=default, description=description)
-         for name, default, description in ARGUMENTS]
+        [DeclareLaunchArgument(name, default_value=default, description=description,
+                               **({'choices': list(choices)} if choices else {}))
+         for name, default, description, choices in plan.PREDICT_ARGUMENTS]
         + [OpaqueFunction(function=_nodes)])
