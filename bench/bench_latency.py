@@ -69,7 +69,7 @@ def _model_path(arg: str, folder: Path) -> Path:
 
 
 def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, duration_s: float,
-                 warmup_s: float, num_threads: int) -> dict:
+                 warmup_s: float, num_threads: int, executor_name: str = 'single') -> dict:
     """Run one node process and one publisher; return latency percentiles and node figures."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -87,7 +87,8 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
                 '-p', f'model_path:={model_path}', '-p', 'input_topic:=/bench/skeletons',
                 '-p', f'infer_on_input:={"true" if mode == "callback" else "false"}',
                 '-p', f'num_threads:={num_threads}', '-p', f'predict_rate_hz:={rate_hz}']
-    node_proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    node_proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 env=dict(os.environ, MOTIONTE_EXECUTOR=executor_name))
     rclpy.init()
     node = rclpy.create_node('latency_bench')
     executor = SingleThreadedExecutor()
@@ -155,7 +156,8 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
     inference_p50 = float(diagnostics.get('inference_ms_p50', 'nan'))
     p50 = float(np.percentile(lat, 50)) if lat.size else float('nan')
     return {
-        'mode': mode, 'bodies': bodies, 'rate_hz': rate_hz, 'forecasts': int(lat.size),
+        'mode': mode, 'executor': executor_name, 'bodies': bodies, 'rate_hz': rate_hz,
+        'forecasts': int(lat.size),
         'forecasts_expected': int(expected),
         'p50_ms': p50,
         'p90_ms': float(np.percentile(lat, 90)) if lat.size else float('nan'),
@@ -189,6 +191,9 @@ def main(argv=None) -> int:
     parser.add_argument('--runs', type=int, default=1,
                         help='runs of every scenario (the spread between runs on a shared '
                         'machine is larger than within one)')
+    parser.add_argument('--executors', default='single',
+                        help="the node's executors to compare: single,events "
+                        '($MOTIONTE_EXECUTOR of the node process)')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
@@ -196,16 +201,19 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         model_path = _model_path(args.model, Path(tmp))
         results = [{**run_scenario(model_path, mode, bodies, rate, args.duration_s,
-                                   args.warmup_s, args.num_threads), 'run': run}
+                                   args.warmup_s, args.num_threads, executor), 'run': run}
                    for run in range(args.runs)
-                   for mode in args.modes.split(',') for bodies, rate in SCENARIOS]
-    header = (f'{"run":>3s} {"mode":9s} {"bodies":>6s} {"Hz":>5s} {"n":>6s} {"p50 ms":>7s} '
+                   for mode in args.modes.split(',') for bodies, rate in SCENARIOS
+                   for executor in args.executors.split(',')]
+    header = (f'{"run":>3s} {"mode":9s} {"exec":6s} {"bodies":>6s} {"Hz":>5s} {"n":>6s} '
+              f'{"p50 ms":>7s} '
               f'{"p90 ms":>7s} {"p99 ms":>7s} {"max ms":>7s} {"arr p50":>7s} {"arr p99":>7s} '
               f'{"infer ms":>8s} {"share":>6s} {"RSS MB":>7s}')
     print(f'model: {model_path}, node torch threads: {args.num_threads}')
     print(header)
     for r in results:
-        print(f'{r["run"]:3d} {r["mode"]:9s} {r["bodies"]:6d} {r["rate_hz"]:5.0f} '
+        print(f'{r["run"]:3d} {r["mode"]:9s} {r["executor"]:6s} {r["bodies"]:6d} '
+              f'{r["rate_hz"]:5.0f} '
               f'{r["forecasts"]:6d} {r["p50_ms"]:7.2f} {r["p90_ms"]:7.2f} {r["p99_ms"]:7.2f} '
               f'{r["max_ms"]:7.2f} {r["arrival_p50_ms"]:7.2f} {r["arrival_p99_ms"]:7.2f} '
               f'{r["node_inference_p50_ms"]:8.2f} '
@@ -228,7 +236,8 @@ def _median_over_runs(results) -> dict:
     """Per mode and scenario: the median p50 and p99 over the runs, and the p99 range."""
     grouped = {}
     for r in results:
-        grouped.setdefault(f'{r["mode"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz', []).append(r)
+        grouped.setdefault(f'{r["mode"]} {r["executor"]} {r["bodies"]}x{r["rate_hz"]:.0f}Hz',
+                           []).append(r)
     summary = {}
     for key, runs in grouped.items():
         p99 = [r['p99_ms'] for r in runs]

@@ -21,7 +21,8 @@ depth 100), reads it as the node does (serialized, conv.skeleton_from_serialized
 and publishes a MotionForecast of the shipped model's size
 (100 frames x 24 joints) with the input's stamp on
 /motion_predictor/forecast, with no model and no buffering: what DDS, rclpy
-and the message conversions cost on their own.
+and the message conversions cost on their own.  Spins the executor of
+$MOTIONTE_EXECUTOR (motionte_ros.ros.spin.make_executor), as the node does.
 """
 
 import signal
@@ -31,6 +32,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from motionte_ros import skeleton
 from motionte_ros.msg import MotionForecast, Skeleton
 from motionte_ros.ros import conversions as conv
+from motionte_ros.ros.spin import make_executor, spin
 import numpy as np
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -66,10 +68,13 @@ def main() -> int:
                              history=qos_profile_sensor_data.history)
     node.create_subscription(Skeleton, '/bench/skeletons', relay, sensor_data, raw=True)
     node.create_timer(1.0, diagnostics)
+    executor = make_executor()  # $MOTIONTE_EXECUTOR, as the predictor node
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    executor.shutdown(timeout_sec=1.0)
     rclpy.try_shutdown()
     return 0
 

@@ -15,14 +15,49 @@
 
 """The one `main` of every node: spin until SIGINT or SIGTERM, report start-up errors."""
 
+import os
 import signal
 import sys
 from typing import Callable, Optional, Tuple, Type
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+
+EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/predictor.md
+EXECUTORS = ('single', 'events')
+
+
+def make_executor(context=None) -> Executor:
+    """
+    Return the executor named by $MOTIONTE_EXECUTOR: `single` (default) or `events`.
+
+    `events` is rclpy.experimental.EventsExecutor; bench/bench_latency.py
+    --executors compares the two (docs/predictor.md has the numbers).
+    """
+    choice = os.environ.get(EXECUTOR_ENV, 'single') or 'single'
+    if choice == 'single':
+        return SingleThreadedExecutor(context=context)
+    if choice == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    raise ValueError(f'{EXECUTOR_ENV}={choice!r} is not one of {EXECUTORS}')
+
+
+def spin(executor: Executor):
+    """
+    Spin `executor` until its context shuts down.
+
+    The EventsExecutor's spin() blocks in C++, where the Python SIGTERM
+    handler never gets to run, so it is spun in slices of 0.1 s.
+    """
+    if isinstance(executor, SingleThreadedExecutor):
+        executor.spin()
+        return
+    while executor.context.ok():
+        executor.spin_once(timeout_sec=0.1)
 
 
 def run_node(make_node: Callable[[], Node], name: str,
@@ -43,9 +78,12 @@ def run_node(make_node: Callable[[], Node], name: str,
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node: Optional[Node] = None
+    executor: Optional[Executor] = None
     try:
+        executor = make_executor()
         node = make_node()
-        rclpy.spin(node)
+        executor.add_node(node)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as e:  # noqa: B902 (sorted below: clean stop, start-up error or bug)
@@ -56,6 +94,8 @@ def run_node(make_node: Callable[[], Node], name: str,
         print(f'[{name}] cannot start: {e}', file=sys.stderr, flush=True)
         return 1
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             if on_exit is not None:
                 on_exit(node)
