@@ -178,7 +178,7 @@ def test_a_bad_model_or_parameter_leaves_it_unconfigured_and_alive(tmp_path, tin
         'bad_path': ((f'model_path:={missing}',), f'{missing}: no such checkpoint file'),
         'bad_file': ((f'model_path:={mismatched}',), f'{mismatched}: not a motionte checkpoint'),
         'bad_rate': ((f'model_path:={tiny_checkpoint}', 'predict_rate_hz:=-5.0'),
-                     'predict_rate_hz must be > 0'),
+                     'predict_rate_hz = -5.0 is outside its range [0.1, 250]'),
     }
     with ros_context() as context:
         for name, (params, expected) in cases.items():

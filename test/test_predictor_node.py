@@ -268,11 +268,11 @@ def test_parameters_are_validated_when_set(model_path):
         for descriptor in node.describe_parameters(['model_path', 'marker_horizons_ms']):
             assert descriptor.description
         bad = node.set_parameters([Parameter('marker_horizons_ms', value=[-1.0])])[0]
-        assert not bad.successful and 'positive horizons' in bad.reason
+        assert not bad.successful and 'outside its range' in bad.reason
         good = node.set_parameters([Parameter('marker_horizons_ms', value=[100.0, 300.0])])[0]
         assert good.successful
         frozen = node.set_parameters([Parameter('input_topic', value='other')])[0]
-        assert not frozen.successful  # read-only: set at start-up only
+        assert not frozen.successful and 'unconfigured' in frozen.reason  # configured now
         node.destroy_node()
         explicit = ','.join(['hips'] + [''] * 23)
         node = PredictorNode(context=context, parameter_overrides=[

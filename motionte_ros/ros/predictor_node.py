@@ -44,64 +44,21 @@ from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
                                     RESET_REASONS)
+from motionte_ros.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
+                                               ParameterSpec, validate_parameter)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.lifecycle import Node as LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
-QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
 EXIT_DELAY_S = 0.2   # after the shutdown transition: time to answer change_state, then exit
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
-
-# name -> (default, description, changeable while configured); the others can
-# be set while the node is unconfigured and take effect at the next configure.
-PARAMETERS = {
-    'autostart': (True, 'configure and activate at start-up; false: stay unconfigured until '
-                  'a lifecycle manager (or the launch file) calls ~/change_state', False),
-    'model_path': ('', 'checkpoint file (.pt); empty: the shipped model in '
-                   'share/motionte_ros/models, else the source tree models/', False),
-    'input_topic': ('skeletons', 'topic of the observed bodies', False),
-    'input_type': ('skeleton', 'message type of input_topic: skeleton (motionte_ros/Skeleton)'
-                   ', kinect_markers (Azure Kinect MarkerArray) or pose_array', False),
-    'joint_mapping': ('standard', 'tracker preset (standard, azure_kinect, zed_body_34, '
-                      'zed_body_38, mediapipe_33) or 24 comma-separated tracker joint names '
-                      'in standard-joint order (a+b averages, empty = missing)', False),
-    'pose_array_joint_order': ('', 'joint names of the PoseArray poses, comma-separated, or '
-                               'a preset name; empty: the joint_mapping preset order', False),
-    'pose_array_body_id': ('0', 'body_id given to PoseArray input', False),
-    'predict_rate_hz': (60.0, 'forecasts per second per body at most', False),
-    'infer_on_input': (True, 'forecast in the input callback when a body is due (low '
-                       'latency); false: in the timer, batched across bodies', False),
-    'marker_horizons_ms': ([200.0, 500.0, 1000.0], 'forecast horizons drawn as markers', True),
-    'markers_rate_hz': (15.0, 'marker updates per second per body, drawn while ~/markers has '
-                        'a subscriber; 0 = no markers', True),
-    'feature_layer': ('bottleneck', "layer published on ~/features ('lower', 'bottleneck', "
-                      "'upper', ...); empty: none", False),
-    'classify': (True, 'publish action estimates on ~/action (needs a classifier)', False),
-    'uncertainty_samples': (0, 'Monte-Carlo dropout passes for the forecast std; 0 = off',
-                            False),
-    'max_bodies': (10, 'bodies tracked at once; the least recently seen is evicted', False),
-    'stale_timeout_s': (1.0, 'a body without data for this long is forgotten', False),
-    'max_gap_s': (0.5, 'a longer gap between two frames of a body resets its buffer', False),
-    'warmup': ('pad', "before a full window: 'pad' with the first frame or 'wait'", False),
-    'extrapolate_root': (False, 'move the root on at its last velocity in forecasts', False),
-    'input_qos': ('sensor_data', 'input QoS: sensor_data (best effort), reliable or '
-                  'best_effort', False),
-    'output_qos': ('reliable', 'output QoS: reliable, best_effort or sensor_data', False),
-    'qos_depth': (100, 'history depth of the input and output queues: messages beyond it '
-                  'are lost unseen when inference falls behind, so keep it above the '
-                  'frames that arrive during one slow inference', False),
-    'num_threads': (1, 'torch CPU threads for inference', False),
-    'release_gpu_libraries': (True, 'page out the CUDA libraries of a CUDA build of torch, '
-                              'which this CPU node never runs (~300 MB of resident memory)',
-                              False),
-}
 
 
 def default_model_path() -> Path:
@@ -114,44 +71,20 @@ def default_model_path() -> Path:
     return found
 
 
-def _names_of(spec: str):
-    """Return a preset name, or the comma-separated entries of an explicit list."""
-    spec = spec.strip()
-    return spec if ',' not in spec else [e.strip() for e in spec.split(',')]
-
-
-def _mapping_spec(spec: str) -> tuple:
-    """Return PredictorConfig.joint_mapping for a joint_mapping parameter value."""
-    names = _names_of(spec)
-    return (names,) if isinstance(names, str) else tuple(names)
-
-
-def validate_parameter(name: str, value) -> str:
-    """Return why `value` is not acceptable for parameter `name` ('' if it is)."""
-    positive = ('predict_rate_hz', 'stale_timeout_s', 'max_gap_s', 'max_bodies',
-                'num_threads', 'qos_depth')
-    if name in positive and not value > 0:
-        return f'{name} must be > 0, got {value}'
-    if name == 'input_type' and value not in INPUT_TYPES:
-        return f'input_type must be one of {INPUT_TYPES}, got {value!r}'
-    if name in ('input_qos', 'output_qos') and value not in QOS_CHOICES:
-        return f'{name} must be one of {QOS_CHOICES}, got {value!r}'
-    if name == 'warmup' and value not in ('pad', 'wait'):
-        return f"warmup must be 'pad' or 'wait', got {value!r}"
-    if name == 'uncertainty_samples' and (value < 0 or value == 1):
-        return 'uncertainty_samples must be 0 (off) or >= 2'
-    if name == 'markers_rate_hz' and value < 0:
-        return 'markers_rate_hz must be >= 0'
-    if name == 'marker_horizons_ms' and (len(value) == 0 or min(value) <= 0):
-        return 'marker_horizons_ms must be a non-empty list of positive horizons'
-    if name == 'joint_mapping':
-        try:
-            trackers.mapping_for(_names_of(value))
-        except ValueError as e:
-            return str(e)
-    if name == 'input_topic' and not value:
-        return 'input_topic must not be empty'
-    return ''
+def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """Return the descriptor of a parameter: its description, range and limits."""
+    # Not read_only: a lifecycle node takes new start-up values while unconfigured
+    # (the on-set callback refuses them while configured).
+    descriptor = ParameterDescriptor(
+        description=spec.description + ('' if spec.dynamic else ' (set while unconfigured)'),
+        additional_constraints=spec.constraints())
+    if spec.low is not None and isinstance(spec.default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=1)]
+    elif spec.low is not None:  # a float, or each entry of a float list
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    return descriptor
 
 
 def _qos(choice: str, depth: int) -> QoSProfile:
@@ -176,12 +109,19 @@ class PredictorNode(LifecycleNode):
         self._input_sub = None
         self._predict_timer = None
         self._error = ''  # why the last transition failed, until one succeeds
-        self._declaring = True  # overrides are validated by configure, which reports them
+        self._refusal = ''  # the on-set callback's last reason, for a start-up error
+        self._startup_refusals: Dict[str, str] = {}  # name -> why its start-up value was refused
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description, dynamic) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description + ('' if dynamic else ' (set while unconfigured)')))
-        self._declaring = False
+        for name, spec in PARAMETERS.items():
+            try:
+                self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+            except InvalidParameterValueException as e:  # its text repeats the whole value
+                # The node stays up with the default; configure fails with the reason
+                # until the parameter is set to an acceptable value.
+                self._startup_refusals[name] = (self._refusal or self._override_refusal(name)
+                                                or str(e)[:300])
+                self._parameter_overrides.pop(name, None)
+                self.declare_parameter(name, spec.default, parameter_descriptor(spec))
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
         if self.get_parameter('autostart').value:
@@ -200,7 +140,7 @@ class PredictorNode(LifecycleNode):
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         try:
             for name, value in p.items():
-                reason = validate_parameter(name, value)
+                reason = self._startup_refusals.get(name) or validate_parameter(name, value)
                 if reason:
                     raise ValueError(reason)
             self._configure(p)
@@ -229,7 +169,7 @@ class PredictorNode(LifecycleNode):
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
-            joint_mapping=_mapping_spec(p['joint_mapping'])))
+            joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         out_qos = _qos(p['output_qos'], p['qos_depth'])
         self._forecast_pub = self.create_lifecycle_publisher(MotionForecast, '~/forecast',
@@ -336,7 +276,7 @@ class PredictorNode(LifecycleNode):
         super().destroy_node()
 
     def _pose_array_names(self, p):
-        spec = _names_of(p['pose_array_joint_order'] or p['joint_mapping'])
+        spec = names_of(p['pose_array_joint_order'] or p['joint_mapping'])
         if isinstance(spec, str):
             if spec not in trackers.TRACKER_JOINT_NAMES:
                 raise ValueError(f'pose_array_joint_order: unknown preset {spec!r}')
@@ -346,18 +286,24 @@ class PredictorNode(LifecycleNode):
                              'pose_array_joint_order (the joint name of each pose)')
         return tuple(spec)
 
+    def _override_refusal(self, name: str) -> str:
+        """Return why the start-up value of `name` was refused by its descriptor's range."""
+        override = self._parameter_overrides.get(name)  # rclpy's: command line and files
+        return '' if override is None else validate_parameter(name, override.value)
+
     def _on_set_parameters(self, params) -> SetParametersResult:
-        if self._declaring:  # start-up values: configure validates and reports them
-            return SetParametersResult(successful=True)
         for param in params:
-            if (param.name in PARAMETERS and not PARAMETERS[param.name][2]
+            if (param.name in PARAMETERS and not PARAMETERS[param.name].dynamic
                     and self._params is not None):
                 return SetParametersResult(successful=False, reason=(
                     f'{param.name} can be set only while the node is unconfigured '
                     '(deactivate and cleanup first, then configure again)'))
             reason = validate_parameter(param.name, param.value)
             if reason:
+                self._refusal = reason
                 return SetParametersResult(successful=False, reason=reason)
+        for param in params:
+            self._startup_refusals.pop(param.name, None)  # an acceptable value replaces it
         if self._params is not None:
             self._params.update({param.name: param.value for param in params})
         return SetParametersResult(successful=True)
