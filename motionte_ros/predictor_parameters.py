@@ -42,7 +42,7 @@ class ParameterSpec:
 
     default: object
     description: str
-    dynamic: bool = False              # changeable while running (else read-only)
+    dynamic: bool = False              # changeable while configured (else: unconfigured)
     low: Optional[float] = None        # numbers and each entry of a number list: the range
     high: Optional[float] = None
     min_length: int = 0                # strings: characters; lists: entries
@@ -70,6 +70,9 @@ def _text(default, description, max_length=MAX_NAME_LENGTH, min_length=0, choice
 
 
 PARAMETERS: Dict[str, ParameterSpec] = {
+    'autostart': ParameterSpec(
+        True, 'configure and activate at start-up; false: stay unconfigured until a '
+        'lifecycle manager (or the launch file) calls ~/change_state'),
     'model_path': _text('', 'checkpoint file (.pt); empty: the shipped model in '
                         'share/motionte_ros/models, else the source tree models/',
                         MAX_PATH_LENGTH),

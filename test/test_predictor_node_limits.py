@@ -21,6 +21,7 @@ parameters, counted drops, /diagnostics and the log.
 """
 
 import math
+import signal
 import subprocess
 import sys
 import time
@@ -173,7 +174,7 @@ def test_hostile_parameters_are_refused_at_run_time_through_the_parameter_servic
         graph.close()
 
 
-def test_hostile_parameters_stop_the_node_at_start_up_with_one_line(tmp_path, model_path):
+def test_hostile_parameters_leave_the_node_unconfigured_with_one_line(tmp_path, model_path):
     cases = {  # params-file line -> what the one-line error says
         'predict_rate_hz: 1.0e-300': 'predict_rate_hz = 1e-300 is outside its range [0.1, 250]',
         'predict_rate_hz: 1.0e9': 'predict_rate_hz = 1000000000.0 is outside its range',
@@ -183,21 +184,29 @@ def test_hostile_parameters_stop_the_node_at_start_up_with_one_line(tmp_path, mo
         'marker_horizons_ms: [' + ', '.join(['100.0'] * 10000) + ']':
             'marker_horizons_ms has 10000 entries; it takes 1 to 16',
     }
-    procs = {}
+    procs, logs = {}, {}
     for i, (line, expected) in enumerate(cases.items()):  # started together: each imports torch
         params = tmp_path / f'params{i}.yaml'
         params.write_text(f'motion_predictor:\n  ros__parameters:\n'
                           f'    model_path: {model_path}\n    {line}\n')
-        procs[expected] = subprocess.Popen(
-            [sys.executable, *NODE, '--ros-args', '--params-file', str(params)],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        logs[expected] = tmp_path / f'node{i}.log'
+        with logs[expected].open('w') as log:
+            procs[expected] = subprocess.Popen(
+                [sys.executable, *NODE, '--ros-args', '--params-file', str(params)],
+                stdout=log, stderr=subprocess.STDOUT)
     try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and not all(
+                'configure failed' in log.read_text() for log in logs.values()):
+            time.sleep(0.5)
         for expected, proc in procs.items():
-            _, stderr = proc.communicate(timeout=90)
-            assert proc.returncode == 1, stderr[-2000:]
-            lines = stderr.strip().splitlines()
-            assert len(lines) == 1 and lines[0].startswith(
-                f'[motion_predictor] cannot start: {expected}'), stderr[-2000:]
+            # The lifecycle node stays up, unconfigured, with the reason in one log line.
+            text = logs[expected].read_text()
+            assert proc.poll() is None, text[-2000:]
+            failed = [line for line in text.splitlines() if 'configure failed' in line]
+            assert len(failed) == 1 and f'configure failed: {expected}' in failed[0], text[-2000:]
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(timeout=30) == 0
     finally:
         for proc in procs.values():
             if proc.poll() is None:
@@ -263,9 +272,10 @@ def test_joint_name_churn_and_long_strings_are_dropped_and_memory_stays_bounded(
         stamp_ns = graph.now_ns()
         pose = skeleton.rest_pose_m()
         many = np.vstack([pose, np.zeros((10_000 - 24, 3))])
-        attack = [serialize_message(conv.skeleton_to_msg(  # 10,000 new joint names each
+        churn = [serialize_message(conv.skeleton_to_msg(  # 10,000 new joint names each
             stamp_ns, 'world', 'churn', NAMES + tuple(f'j{i}_{k}' for k in range(9976)), many))
             for i in range(40)]
+        attack = []
         for i in range(30):  # bodies that would be forecast, but for one 1 MB string
             t_ns = stamp_ns + i * 16_666_667
             attack.append(serialize_message(conv.skeleton_to_msg(
@@ -279,7 +289,16 @@ def test_joint_name_churn_and_long_strings_are_dropped_and_memory_stays_bounded(
         streamer.pump(time.monotonic() + 3.0)
         rss_before_mb = float(_diagnostics(graph)['rss_mb'])
         sent = streamer.sent
-        attacked = streamer.pump(time.monotonic() + 3.0, attack_hz=40.0, attack=attack)
+        attacked = streamer.pump(time.monotonic() + 1.0, attack_hz=40.0, attack=churn)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and int(_diagnostics(graph).get(
+                'drop/too_many_joints', 0)) < 40:
+            streamer.pump(time.monotonic() + 0.2)
+        streamer.pump(time.monotonic() + 1.1)  # /diagnostics after the churn
+        # 40 cached 10,000-name maps held about 120 MB before the limits.
+        rss_churn_mb = float(_diagnostics(graph)['rss_mb'])
+        assert rss_churn_mb - rss_before_mb < 30, (rss_before_mb, rss_churn_mb)
+        attacked += streamer.pump(time.monotonic() + 1.6, attack_hz=40.0, attack=attack)
         real_frames = streamer.sent - sent
         streamer.pump(time.monotonic() + 1.5)
         assert proc.poll() is None, log.read_text()
@@ -292,8 +311,6 @@ def test_joint_name_churn_and_long_strings_are_dropped_and_memory_stays_bounded(
         values = _diagnostics(graph)
         assert not graph.forecasts('long_frame') and not graph.forecasts('long_name')
         assert int(values['name_cache_kb']) <= 1024
-        # 40 cached 10,000-name maps held about 120 MB before the limits.
-        assert float(values['rss_mb']) - rss_before_mb < 60, (rss_before_mb, values['rss_mb'])
         rate = streamer.forecasts_of(sent, sent + real_frames) / real_frames
         baseline_rate = streamer.forecasts_of(baseline, sent) / (sent - baseline)
         assert rate >= 0.9 * baseline_rate, (rate, baseline_rate)
