@@ -113,15 +113,16 @@ class PredictorNode(LifecycleNode):
         self._startup_refusals: Dict[str, str] = {}  # name -> why its start-up value was refused
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, spec in PARAMETERS.items():
+            self._refusal = ''
             try:
                 self.declare_parameter(name, spec.default, parameter_descriptor(spec))
             except InvalidParameterValueException as e:  # its text repeats the whole value
                 # The node stays up with the default; configure fails with the reason
                 # until the parameter is set to an acceptable value.
-                self._startup_refusals[name] = (self._refusal or self._override_refusal(name)
-                                                or str(e)[:300])
+                reason = self._refusal or self._override_refusal(name) or str(e)[:300]
                 self._parameter_overrides.pop(name, None)
                 self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+                self._startup_refusals[name] = reason  # after: declaring the default clears it
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
         if self.get_parameter('autostart').value:
