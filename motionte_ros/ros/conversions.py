@@ -29,8 +29,9 @@ from typing import Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseArray
+from geometry_msgs.msg import Point, PoseArray, TransformStamped
 from motionte_ros import skeleton
+from motionte_ros.frames import RigidTransform
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
 import numpy as np
@@ -327,6 +328,13 @@ def diagnostic_status(name: str, level: str, message: str,
 def diagnostics_to_msg(stamp_ns: int, statuses: Sequence[DiagnosticStatus]) -> DiagnosticArray:
     """Build a DiagnosticArray of statuses, stamped `stamp_ns`."""
     return DiagnosticArray(header=_header(stamp_ns, ''), status=list(statuses))
+
+
+def transform_from_msg(msg: TransformStamped) -> RigidTransform:
+    """Read a TransformStamped (child_frame_id into header.frame_id) as a RigidTransform."""
+    t, q = msg.transform.translation, msg.transform.rotation
+    return RigidTransform.from_xyzw(msg.header.frame_id, msg.child_frame_id,
+                                    (t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
 
 
 # ---------------------------------------------------------------- tracker inputs

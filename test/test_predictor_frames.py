@@ -1,0 +1,311 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Frames and diagnostics of the predictor node in its own process, over real DDS."""
+
+import importlib.util
+from pathlib import Path
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+from geometry_msgs.msg import PoseArray, TransformStamped  # noqa: E402
+from motionte_ros import skeleton  # noqa: E402
+from motionte_ros.data.readers import read_recording  # noqa: E402
+from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
+from motionte_ros.ros import conversions as conv  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, QoSReliabilityPolicy  # noqa: E402
+from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+
+NODE = ['-m', 'motionte_ros.ros.predictor_node']
+RELIABLE = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE)
+NAMES = skeleton.JOINT_NAMES
+PERIOD_NS = 16_666_667
+TOPIC = '/test/frames/skeletons'
+FIXTURE = Path(__file__).parent / 'fixtures' / 'cmu' / 'asfamc' / '07' / '07_03.amc'
+TF2_REASON = ('tf2_ros is not installable here (on no Python registry; it ships with a '
+              'ROS 2 distro)')
+# The Azure-Kinect-style camera: optical axes (x right, y down, z forward), looking along
+# +Y of the Z-up world, pitched 15 deg down, 1.1 m up and 2.5 m back.
+CAMERA = 'depth_camera_link'
+CAMERA_ROTATION = (Rotation.from_euler('z', 90, degrees=True)       # look along +Y
+                   * Rotation.from_euler('y', 15, degrees=True)     # pitch down
+                   * Rotation.from_matrix([[0, 0, 1], [-1, 0, 0], [0, -1, 0]]))  # optical
+CAMERA_TRANSLATION_M = np.array([0.3, -2.5, 1.1])
+
+
+@pytest.fixture(scope='module')
+def model_path(tiny_checkpoint):
+    return tiny_checkpoint
+
+
+def _cmu_motion(num_frames):
+    """CMU 07_03 (walk) at 60 Hz, played forwards and backwards to last num_frames."""
+    positions = read_recording(FIXTURE).positions_m[::2]  # 120 -> 60 Hz
+    cycle = np.concatenate([positions, positions[::-1]])
+    return cycle[np.arange(num_frames) % len(cycle)]
+
+
+def _in_camera(world_m):
+    """World points (..., 3) in the camera frame: R^T (p - t)."""
+    return (world_m - CAMERA_TRANSLATION_M) @ CAMERA_ROTATION.as_matrix()
+
+
+def _static_params(fixed_frame='world'):
+    x, y, z, w = CAMERA_ROTATION.as_quat()
+    t = CAMERA_TRANSLATION_M
+    return (f'fixed_frame:={fixed_frame}', f'static_transform_child:={CAMERA}',
+            f'static_transform_translation_m:=[{t[0]}, {t[1]}, {t[2]}]',
+            f'static_transform_rotation_xyzw:=[{x}, {y}, {z}, {w}]')
+
+
+def _args(model_path, *params, name=None):
+    args = [*NODE, '--ros-args', '-p', f'model_path:={model_path}', '-p',
+            f'input_topic:={TOPIC}', '-p', 'input_qos:=reliable']
+    for p in params:
+        args += ['-p', p]
+    if name:
+        args += ['-r', f'__node:={name}']
+    return args
+
+
+class _Graph:
+    """Publishes Skeleton input; records forecasts of the named nodes and /diagnostics."""
+
+    def __init__(self, context, nodes=('motion_predictor',)):
+        self.node = rclpy.create_node('frames_test', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.pub = self.node.create_publisher(Skeleton, TOPIC, RELIABLE)
+        self.forecasts = {n: [] for n in nodes}
+        for n in nodes:
+            self.node.create_subscription(MotionForecast, f'/{n}/forecast',
+                                          self.forecasts[n].append, RELIABLE)
+        self.diagnostics = []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                      self.diagnostics.append, RELIABLE)
+
+    def wait_for_nodes(self, count):
+        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() >= count,
+                          60.0), 'the predictor nodes never subscribed'
+        time.sleep(0.3)
+
+    def now_ns(self):
+        return self.node.get_clock().now().nanoseconds
+
+    def spin(self, seconds):
+        spin_until(self.executor, lambda: False, seconds)
+
+    def statuses(self, node, name):
+        """Return every status `node: name` received, oldest first."""
+        return [s for a in self.diagnostics for s in a.status if s.name == f'{node}: {name}']
+
+    def wait_status(self, node, name, condition, timeout_s):
+        """Spin until the newest `node: name` status satisfies `condition`; return it."""
+        def newest_ok():
+            got = self.statuses(node, name)
+            return bool(got) and condition(got[-1])
+        assert spin_until(self.executor, newest_ok, timeout_s), \
+            [(s.level, s.message) for s in self.statuses(node, name)[-3:]]
+        return self.statuses(node, name)[-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def _values(status):
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _level(status):
+    return status.level[0] if isinstance(status.level, bytes) else status.level
+
+
+def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input(
+        tmp_path, model_path):
+    """
+    The same CMU walk, published upright in `world` and in a camera frame.
+
+    The node with fixed_frame and the static transform gives the same forecasts
+    for both bodies, in `world`; a node without them warns that the camera
+    body is not upright (log and /diagnostics), and not for the upright body.
+    """
+    motion = _cmu_motion(300)  # 5 s
+    framed_log, plain_log = tmp_path / 'framed.log', tmp_path / 'plain.log'
+    with node_process(_args(model_path, *_static_params(), name='framed'), framed_log), \
+            node_process(_args(model_path, name='plain'), plain_log), \
+            ros_context() as context:
+        graph = _Graph(context, ('framed', 'plain'))
+        graph.wait_for_nodes(2)
+        start = graph.now_ns() - 2 * 10 ** 8
+        stamps = start + np.arange(len(motion)) * PERIOD_NS
+        for i, (stamp, pose) in enumerate(zip(stamps, motion)):
+            stamp = int(stamp)
+            graph.pub.publish(conv.skeleton_to_msg(stamp, 'world', 'upright', NAMES, pose))
+            graph.pub.publish(conv.skeleton_to_msg(stamp, CAMERA, 'kinect', NAMES,
+                                                   _in_camera(pose)))
+            if i % 50 == 0:  # a frame in a camera the static transform does not know
+                graph.pub.publish(conv.skeleton_to_msg(stamp, 'other_camera', 'lost', NAMES,
+                                                       pose))
+            graph.spin(1 / 60)
+        last = int(stamps[-1])
+        assert spin_until(graph.executor, lambda: {
+            (m.body_id, conv.time_to_ns(m.header.stamp)) for m in graph.forecasts['framed']
+        } >= {('upright', last), ('kinect', last)}, 30.0), framed_log.read_text()
+
+        by_body = {}
+        for m in graph.forecasts['framed']:
+            by_body.setdefault(m.body_id, {})[conv.time_to_ns(m.header.stamp)] = m
+        common = sorted(set(by_body['upright']) & set(by_body['kinect']))
+        assert len(common) > 200, len(common)
+        worst_m = 0.0
+        for stamp in common:
+            a = conv.forecast_from_msg(by_body['upright'][stamp])
+            b = conv.forecast_from_msg(by_body['kinect'][stamp])
+            assert a.frame_id == b.frame_id == 'world'
+            worst_m = max(worst_m, float(np.abs(a.positions_m - b.positions_m).max()))
+        assert worst_m < 1e-4, worst_m
+        assert 'lost' not in by_body
+        # The frame in the unknown camera was dropped and counted.
+        diag = graph.wait_status('framed', 'predictor',
+                                 lambda s: 'drop/no_transform' in _values(s), 10.0)
+        assert int(_values(diag)['drop/no_transform']) == 6
+        assert 'no_transform' in framed_log.read_text()
+
+        # Without the transform the camera body is 90 deg off and reported.
+        diag = graph.wait_status('plain', 'predictor',
+                                 lambda s: 'not upright' in s.message, 10.0)
+        assert _level(diag) == 1 and "'kinect'" in diag.message and 'fixed_frame' in diag.message
+        assert _values(diag)['bodies_not_upright'] == '1'
+        assert 'up_axis' in plain_log.read_text() and 'fixed_frame' in plain_log.read_text()
+        assert 'not upright' not in ' '.join(s.message for s in graph.statuses(
+            'framed', 'predictor'))
+        kinect = [m for m in graph.forecasts['plain'] if m.body_id == 'kinect']
+        assert kinect and kinect[-1].header.frame_id == CAMERA
+        graph.close()
+
+
+def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
+        tmp_path, model_path):
+    log = tmp_path / 'node.log'
+    params = ('diagnostics_window_s:=2.0', 'stale_timeout_s:=1.0', 'input_rate_min_hz:=50.0',
+              'input_rate_max_hz:=70.0')
+    motion = _cmu_motion(600)
+    with node_process(_args(model_path, *params), log), ros_context() as context:
+        graph = _Graph(context)
+        graph.wait_for_nodes(1)
+
+        def stream(first, count):
+            start = graph.now_ns() - 10 ** 8
+            for i in range(first, first + count):
+                pose = motion[i].copy()
+                if 60 <= i < 64:  # the pelvis occluded for four frames
+                    pose[skeleton.JOINT_INDEX['pelvis']] = np.nan
+                graph.pub.publish(conv.skeleton_to_msg(start + (i - first) * PERIOD_NS,
+                                                       'world', 'walker', NAMES, pose))
+                graph.spin(1 / 60)
+
+        stream(0, 120)
+        warn = graph.wait_status('motion_predictor', 'predictor',
+                                 lambda s: 'root_missing' in s.message, 5.0)
+        assert _level(warn) == 1 and 'frames dropped in the last 2 s' in warn.message
+        # Streaming on cleanly: the level is OK again once the window has passed.
+        stream(120, 240)
+        ok = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 0, 5.0)
+        assert int(_values(ok)['drop/root_missing']) == 4  # the total is still reported
+        assert _values(ok)['frames_dropped_recent'] == '0'
+        rate = graph.statuses('motion_predictor', 'input rate')[-1]
+        assert _level(rate) == 0, rate.message
+        assert 50 * 0.9 < float(_values(rate)['walker (Hz)']) < 70 * 1.1
+        stamps = graph.statuses('motion_predictor', 'forecast stamps')[-1]
+        assert _level(stamps) == 0, stamps.message
+        # No input for stale_timeout_s: STALE.
+        stale = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 3,
+                                  5.0)
+        assert 'no input for' in stale.message
+        # Another node's type on the input topic, and no Skeleton publisher left: ERROR.
+        graph.node.destroy_publisher(graph.pub)
+        wrong = graph.node.create_publisher(PoseArray, TOPIC, RELIABLE)
+        error = graph.wait_status('motion_predictor', 'predictor',
+                                  lambda s: 'another type' in s.message, 10.0)
+        assert _level(error) == 2
+        assert 'frames_test (geometry_msgs/msg/PoseArray)' in error.message
+        assert 'wrong_input_type' in log.read_text()
+        assert 'geometry_msgs/msg/PoseArray' in log.read_text()
+        graph.node.destroy_publisher(wrong)
+        graph.close()
+
+
+def test_transform_message_reads_as_the_static_transform():
+    from motionte_ros.frames import RigidTransform
+    msg = TransformStamped()
+    msg.header.frame_id, msg.child_frame_id = 'world', CAMERA
+    x, y, z, w = CAMERA_ROTATION.as_quat()
+    msg.transform.rotation.x, msg.transform.rotation.y = x, y
+    msg.transform.rotation.z, msg.transform.rotation.w = z, w
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = \
+        CAMERA_TRANSLATION_M
+    t = conv.transform_from_msg(msg)
+    assert (t.parent, t.child) == ('world', CAMERA)
+    expected = RigidTransform.from_xyzw('world', CAMERA, CAMERA_TRANSLATION_M,
+                                        CAMERA_ROTATION.as_quat())
+    np.testing.assert_allclose(t.rotation, expected.rotation, atol=1e-12)
+    points = np.random.default_rng(0).normal(size=(24, 3))
+    np.testing.assert_allclose(t.apply(_in_camera(points)), points, atol=1e-12)
+
+
+@pytest.mark.skipif(importlib.util.find_spec('tf2_ros') is None, reason=TF2_REASON)
+def test_tf2_source_forecasts_camera_input_in_the_fixed_frame(tmp_path, model_path):
+    """With tf2: the camera's transform comes from /tf_static, not from parameters."""
+    import tf2_ros
+    motion = _cmu_motion(120)
+    log = tmp_path / 'node.log'
+    with node_process(_args(model_path, 'fixed_frame:=world'), log), \
+            ros_context() as context:
+        graph = _Graph(context)
+        broadcaster = tf2_ros.StaticTransformBroadcaster(graph.node)
+        msg = TransformStamped()
+        msg.header.stamp = graph.node.get_clock().now().to_msg()
+        msg.header.frame_id, msg.child_frame_id = 'world', CAMERA
+        (msg.transform.rotation.x, msg.transform.rotation.y, msg.transform.rotation.z,
+         msg.transform.rotation.w) = CAMERA_ROTATION.as_quat()
+        (msg.transform.translation.x, msg.transform.translation.y,
+         msg.transform.translation.z) = CAMERA_TRANSLATION_M
+        broadcaster.sendTransform(msg)
+        graph.wait_for_nodes(1)
+        graph.spin(1.0)
+        start = graph.now_ns() - 2 * 10 ** 8
+        for i, pose in enumerate(motion):
+            stamp = start + i * PERIOD_NS
+            graph.pub.publish(conv.skeleton_to_msg(stamp, 'world', 'upright', NAMES, pose))
+            graph.pub.publish(conv.skeleton_to_msg(stamp, CAMERA, 'kinect', NAMES,
+                                                   _in_camera(pose)))
+            graph.spin(1 / 60)
+        last = start + (len(motion) - 1) * PERIOD_NS
+        got = graph.forecasts['motion_predictor']
+        assert spin_until(graph.executor, lambda: {
+            (m.body_id, conv.time_to_ns(m.header.stamp)) for m in got
+        } >= {('upright', last), ('kinect', last)}, 30.0), log.read_text()
+        a, b = (conv.forecast_from_msg(next(m for m in got if m.body_id == body
+                                            and conv.time_to_ns(m.header.stamp) == last))
+                for body in ('upright', 'kinect'))
+        assert a.frame_id == b.frame_id == 'world'
+        np.testing.assert_allclose(a.positions_m, b.positions_m, atol=1e-4)
+        graph.close()
