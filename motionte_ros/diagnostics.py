@@ -321,13 +321,15 @@ class PredictorHealth:
         checks = []
         since = (now_s - (self._last_input_s if self._last_input_s is not None
                           else self._started_s))
+        # Only publishers of another type: ERROR, which explains (and outranks) the staleness.
+        only_foreign = bool(foreign) and matching_publishers == 0
         if since > cfg.stale_timeout_s:
             what = ('no input yet' if self._last_input_s is None
                     else f'no input for {since:.1f} s')
-            checks.append(Status(STALE, what))
+            checks.append(Status(ERROR if only_foreign else STALE, what))
         if foreign:
             names = ', '.join(f'{node or "?"} ({kind})' for node, kind in foreign[:4])
-            checks.append(Status(ERROR if matching_publishers == 0 else WARN,
+            checks.append(Status(ERROR if only_foreign else WARN,
                                  f'input topic has publishers of another type: {names}'))
         if drops:
             worst = max(drops, key=drops.get)

@@ -176,6 +176,10 @@ def test_a_foreign_publisher_and_a_tilted_body_are_reported_with_their_fix():
     assert s.level == WARN and 'tracker (visualization_msgs/msg/MarkerArray)' in s.message
     s = health.statuses(1.0, {}, foreign=foreign, matching_publishers=0)['predictor']
     assert s.level == ERROR and s.values['input_publishers_of_other_types'] == '1'
+    # With no input at all, the wrong type is the cause: ERROR rather than STALE.
+    s = health.statuses(5.0, {}, foreign=foreign, matching_publishers=0)['predictor']
+    assert s.level == ERROR and 'no input for' in s.message
+    assert health.statuses(6.0, {})['predictor'].level == STALE
     s = health.statuses(1.0, {}, up_axis={'a': (91.0, 2.5)},
                         fix_hint='set fixed_frame')['predictor']
     assert s.level == WARN and '91 deg from +Z for 2.5 s; set fixed_frame' in s.message

@@ -110,7 +110,10 @@ class _Graph:
         return self.node.get_clock().now().nanoseconds
 
     def spin(self, seconds):
-        spin_until(self.executor, lambda: False, seconds)
+        """Handle callbacks for `seconds`, in slices short enough to pace a 60 Hz stream."""
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            self.executor.spin_once(timeout_sec=min(left, 0.002))
 
     def statuses(self, node, name):
         """Return every status `node: name` received, oldest first."""
@@ -213,14 +216,15 @@ def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
         graph.wait_for_nodes(1)
 
         def stream(first, count):
-            start = graph.now_ns() - 10 ** 8
+            """Publish frames first.. of the walk at 60 Hz, stamped 50 ms before now."""
+            t0 = time.monotonic()
             for i in range(first, first + count):
                 pose = motion[i].copy()
                 if 60 <= i < 64:  # the pelvis occluded for four frames
                     pose[skeleton.JOINT_INDEX['pelvis']] = np.nan
-                graph.pub.publish(conv.skeleton_to_msg(start + (i - first) * PERIOD_NS,
+                graph.pub.publish(conv.skeleton_to_msg(graph.now_ns() - 5 * 10 ** 7,
                                                        'world', 'walker', NAMES, pose))
-                graph.spin(1 / 60)
+                graph.spin(t0 + (i - first + 1) / 60 - time.monotonic())
 
         stream(0, 120)
         warn = graph.wait_status('motion_predictor', 'predictor',
@@ -243,9 +247,9 @@ def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
         # Another node's type on the input topic, and no Skeleton publisher left: ERROR.
         graph.node.destroy_publisher(graph.pub)
         wrong = graph.node.create_publisher(PoseArray, TOPIC, RELIABLE)
-        error = graph.wait_status('motion_predictor', 'predictor',
-                                  lambda s: 'another type' in s.message, 10.0)
-        assert _level(error) == 2
+        error = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 2,
+                                  10.0)
+        assert 'another type' in error.message and 'no input for' in error.message
         assert 'frames_test (geometry_msgs/msg/PoseArray)' in error.message
         assert 'wrong_input_type' in log.read_text()
         assert 'geometry_msgs/msg/PoseArray' in log.read_text()

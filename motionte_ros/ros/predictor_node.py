@@ -24,6 +24,7 @@ config/predict.yaml; see docs/predictor.md.
 """
 
 from collections import Counter, deque
+import dataclasses
 from pathlib import Path
 import sys
 import time
@@ -31,7 +32,8 @@ from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
+from motionte_ros import checkpoint, cpu, diagnostics, paths, skeleton, trackers
+from motionte_ros.frames import RigidTransform, StaticTransform, UpAxisMonitor
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
@@ -90,6 +92,32 @@ PARAMETERS = {
     'release_gpu_libraries': (True, 'page out the CUDA libraries of a CUDA build of torch, '
                               'which this CPU node never runs (~300 MB of resident memory)',
                               False),
+    # Frames (docs/predictor.md, "Frames").
+    'fixed_frame': ('', 'gravity-aligned, Z-up frame the model sees: every input frame is '
+                    'transformed into it at its stamp and all outputs are published in it; '
+                    'empty: the input frame as it is', False),
+    'static_transform_parent': ('', 'static transform: its parent frame (empty: fixed_frame, '
+                                'the only one allowed)', False),
+    'static_transform_child': ('', 'static transform: the input (camera) frame it maps into '
+                               'fixed_frame; empty: transforms come from tf2 (/tf, '
+                               '/tf_static)', False),
+    'static_transform_translation_m': ([0.0, 0.0, 0.0], 'static transform: the child '
+                                       "frame's origin in the parent frame, x y z metres",
+                                       False),
+    'static_transform_rotation_xyzw': ([0.0, 0.0, 0.0, 1.0], 'static transform: the child '
+                                       "frame's orientation in the parent frame, quaternion "
+                                       'x y z w', False),
+    'transform_timeout_s': (0.05, "tf2: how long a lookup at a frame's stamp may wait; a "
+                            'frame without a transform is dropped (no_transform)', False),
+    # Diagnostics (docs/predictor.md, "Diagnostics").
+    'diagnostics_window_s': (10.0, 'the recent window that drop levels are computed from',
+                             False),
+    'input_rate_min_hz': (10.0, 'least acceptable input rate per body (frames/s)', False),
+    'input_rate_max_hz': (250.0, 'largest acceptable input rate per body (frames/s)', False),
+    'forecast_rate_min_hz': (10.0, 'least acceptable forecast rate per body', False),
+    'rate_tolerance': (0.1, 'relative tolerance on the rate bounds (FrequencyStatus)', False),
+    'max_forecast_delay_s': (0.5, 'oldest acceptable forecast stamp at publishing, s '
+                             '(TimeStampStatus)', False),
 }
 
 
@@ -140,7 +168,36 @@ def validate_parameter(name: str, value) -> str:
             return str(e)
     if name == 'input_topic' and not value:
         return 'input_topic must not be empty'
+    return _validate_frames_and_diagnostics(name, value)
+
+
+def _validate_frames_and_diagnostics(name: str, value) -> str:
+    """Return why a frames or diagnostics parameter value is not acceptable ('' if it is)."""
+    lengths = {'static_transform_translation_m': 3, 'static_transform_rotation_xyzw': 4}
+    if name in lengths and len(value) != lengths[name]:
+        return f'{name} must have {lengths[name]} numbers, got {len(value)}'
+    if name in ('diagnostics_window_s', 'max_forecast_delay_s') and not value > 0:
+        return f'{name} must be > 0, got {value}'
+    if name in ('transform_timeout_s', 'input_rate_min_hz', 'input_rate_max_hz',
+                'forecast_rate_min_hz') and not value >= 0:
+        return f'{name} must be >= 0, got {value}'
+    if name == 'rate_tolerance' and not 0 <= value < 1:
+        return f'rate_tolerance must be in [0, 1), got {value}'
     return ''
+
+
+def _health_config(p: dict) -> diagnostics.HealthConfig:
+    """Return the diagnostics thresholds of node parameters `p`."""
+    return diagnostics.HealthConfig(
+        window_s=p['diagnostics_window_s'], stale_timeout_s=p['stale_timeout_s'],
+        min_input_hz=p['input_rate_min_hz'], max_input_hz=p['input_rate_max_hz'],
+        min_forecast_hz=p['forecast_rate_min_hz'], rate_tolerance=p['rate_tolerance'],
+        max_stamp_delay_s=p['max_forecast_delay_s'])
+
+
+def _type_name(msg_type) -> str:
+    """Return a message class's graph name, e.g. 'motionte_ros/msg/Skeleton'."""
+    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
 
 
 def _qos(choice: str, depth: int) -> QoSProfile:
@@ -179,6 +236,9 @@ class PredictorNode(Node):
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
             joint_mapping=_mapping_spec(p['joint_mapping'])))
         self._params = p
+        self._transforms = self._transform_source(p)
+        self._up_axis = UpAxisMonitor()
+        self._health = diagnostics.PredictorHealth(_health_config(p), time.monotonic())
         self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
                             else ())
         out_qos = _qos(p['output_qos'], p['qos_depth'])
@@ -201,6 +261,7 @@ class PredictorNode(Node):
         self._input_sub = self.create_subscription(msg_type, p['input_topic'], self._on_input,
                                                    _qos(p['input_qos'], p['qos_depth']),
                                                    raw=self._raw_input)
+        self._input_type_name = _type_name(msg_type)
         self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
         self.create_timer(1.0, self._publish_diagnostics)
         self._arrival_ns: Dict[str, int] = {}     # body -> monotonic arrival of its newest frame
@@ -260,6 +321,7 @@ class PredictorNode(Node):
         taken = len(msgs)
         while msgs:
             arrival_ns = time.perf_counter_ns()
+            self._health.input_message(time.monotonic())
             touched = []
             for queued in msgs:
                 for frame in self._frames_of(queued):
@@ -295,6 +357,9 @@ class PredictorNode(Node):
         return msgs
 
     def _ingest(self, frame: conv.SkeletonFrame, arrival_ns: int) -> bool:
+        frame = self._to_fixed_frame(frame)
+        if frame is None:
+            return False
         verdict = self.predictor.add_frame(
             frame.body_id, frame.stamp_ns, frame.frame_id, frame.joint_names,
             frame.positions_m, frame.confidence, now_ns=self._now_ns())
@@ -303,7 +368,66 @@ class PredictorNode(Node):
             if verdict not in RESET_REASONS:
                 return False
         self._arrival_ns[frame.body_id] = arrival_ns
+        self._health.frame_accepted(frame.body_id, time.monotonic())
         return True
+
+    # ------------------------------------------------------------- frames
+
+    def _transform_source(self, p: dict):
+        """Return the source of transforms into fixed_frame (None: no fixed_frame)."""
+        if not p['fixed_frame']:
+            return None
+        if not p['static_transform_child']:
+            from motionte_ros.ros.tf2_source import Tf2Source
+            return Tf2Source(self, p['transform_timeout_s'])
+        parent = p['static_transform_parent'] or p['fixed_frame']
+        if parent != p['fixed_frame']:
+            raise ValueError(f'static_transform_parent {parent!r} must be empty or equal '
+                             f'fixed_frame {p["fixed_frame"]!r}')
+        try:
+            return StaticTransform(RigidTransform.from_xyzw(
+                parent, p['static_transform_child'], p['static_transform_translation_m'],
+                p['static_transform_rotation_xyzw']))
+        except ValueError as e:
+            raise ValueError(f'static_transform_*: {e}') from None
+
+    def _to_fixed_frame(self, frame: conv.SkeletonFrame):
+        """Return `frame` in fixed_frame at its stamp; None (a counted drop) if impossible."""
+        fixed = self._params['fixed_frame']
+        if not fixed or frame.frame_id == fixed:
+            return frame
+        transform = self._transforms.lookup(fixed, frame.frame_id, frame.stamp_ns)
+        if transform is None:
+            self._node_drops['no_transform'] += 1
+            self._warn('no_transform', frame.body_id, detail=(
+                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
+                f'its stamp; {self._frame_hint()}'))
+            return None
+        return dataclasses.replace(frame, frame_id=fixed,
+                                   positions_m=transform.apply(frame.positions_m))
+
+    def _frame_hint(self) -> str:
+        """Return what to set when input is in the wrong frame."""
+        p = self._params
+        if not p['fixed_frame']:
+            return ('set fixed_frame to a Z-up frame (and static_transform_* for a fixed '
+                    'camera, else tf2 provides the transform)')
+        if p['static_transform_child']:
+            return ('check static_transform_child and static_transform_rotation_xyzw (the '
+                    'camera orientation in fixed_frame)')
+        return f'check that fixed_frame {p["fixed_frame"]!r} is Z up and the tf tree'
+
+    def _check_input_type(self):
+        """Return (publishers of another type on the input topic, publishers of ours)."""
+        publishers = [(info.node_name, info.topic_type) for info in
+                      self.get_publishers_info_by_topic(self._input_sub.topic_name)]
+        foreign = diagnostics.foreign_publishers(self._input_type_name, publishers)
+        if foreign:
+            names = ', '.join(f'{node} ({kind})' for node, kind in foreign[:4])
+            self._warn('wrong_input_type', '', detail=(
+                f'{self._input_sub.topic_name} has publishers of another type than '
+                f'{self._input_type_name}: {names}; set input_type or input_topic'))
+        return foreign, len(publishers) - len(foreign)
 
     def _warn(self, reason: str, body_id: str, detail: str = ''):
         now = time.monotonic_ns()
@@ -337,6 +461,8 @@ class PredictorNode(Node):
                     self._handle_input(queued)
                 self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
+            self._health.forget(body_id)
+            self._up_axis.forget(body_id)
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
             self._delete_markers(body_id, self._now_ns())
@@ -347,7 +473,9 @@ class PredictorNode(Node):
             return
         self._inference_ms.append(self.predictor.last_inference_s * 1e3)
         names = skeleton.JOINT_NAMES
+        now_s, clock_s = time.monotonic(), self._now_ns() / 1e9
         for out in outputs:
+            self._health.forecast_published(out.body_id, now_s, out.stamp_ns / 1e9, clock_s)
             self._forecast_pub.publish(conv.forecast_to_msg(conv.ForecastData(
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
@@ -360,6 +488,7 @@ class PredictorNode(Node):
     def _publish_side_outputs(self, outputs):
         """Publish features and actions; leave markers to the timer (not latency-critical)."""
         for out in outputs:
+            self._up_axis.update(out.body_id, out.stamp_ns, out.observed_m)
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
@@ -415,12 +544,23 @@ class PredictorNode(Node):
             'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
             **drops, **resets,
         }
-        level = 'WARN' if drops else 'OK'
-        message = (f'{sum(drops.values())} frames dropped' if drops
-                   else f'{values["bodies_tracked"]} bodies tracked')
-        status = conv.diagnostic_status(f'{self.get_name()}: predictor', level, message,
-                                        values)
-        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
+        foreign, matching = self._check_input_type()
+        up_axis = self._up_axis.flagged()
+        for body_id, (angle_deg, off_s) in up_axis.items():
+            self._warn('up_axis', body_id, detail=(
+                f'up (pelvis -> neck) is {angle_deg:.0f} deg from +Z of '
+                f'{self._params["fixed_frame"] or "its frame"} for {off_s:.1f} s: the model '
+                f'needs Z-up input; {self._frame_hint()}'))
+        statuses = self._health.statuses(time.monotonic(), counts, up_axis, foreign, matching,
+                                         self._frame_hint())
+        main = statuses.pop('predictor')
+        values.update(main.values)
+        message = main.message or f'{values["bodies_tracked"]} bodies tracked'
+        name = self.get_name()
+        status = conv.diagnostic_status(f'{name}: predictor', main.level_name, message, values)
+        others = [conv.diagnostic_status(f'{name}: {key}', s.level_name, s.message, s.values)
+                  for key, s in statuses.items()]
+        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status] + others))
 
 
 def main(args=None) -> int:
