@@ -283,6 +283,12 @@ class PredictorHealth:
         self._forecast = _RatePerBody('forecasts', config.min_forecast_hz, math.inf, config)
         self._stamps = TimeStampStatus(config.min_stamp_delay_s, config.max_stamp_delay_s)
 
+    def activated(self, now_s: float) -> None:
+        """Input may arrive from `now_s` on (the node was activated): staleness counts from it."""
+        self._started_s, self._last_input_s = now_s, None
+        for rates in (self._input, self._forecast):
+            rates.bodies.clear()
+
     def input_message(self, now_s: float) -> None:
         """Count one input message (any content: staleness is about the topic)."""
         self._last_input_s = now_s
@@ -305,7 +311,7 @@ class PredictorHealth:
     def statuses(self, now_s: float, counters: Mapping[str, int],
                  up_axis: Mapping[str, tuple] = {},
                  foreign: Sequence[Tuple[str, str]] = (), matching_publishers: int = 0,
-                 fix_hint: str = '') -> Dict[str, Status]:
+                 fix_hint: str = '', active: bool = True) -> Dict[str, Status]:
         """
         Return the statuses: 'predictor', 'input rate', 'forecast rate', 'forecast stamps'.
 
@@ -313,7 +319,8 @@ class PredictorHealth:
         (angle_deg, seconds) of bodies flagged by frames.UpAxisMonitor;
         foreign: (node, type) publishers of another type on the input topic,
         beside `matching_publishers` of the right type; fix_hint: what to set
-        for the up axis.
+        for the up axis; active: whether input is expected (a lifecycle node that
+        is not active expects none: no STALE and no rates).
         """
         cfg = self.config
         recent = self._recent.update(now_s, counters)
@@ -323,7 +330,7 @@ class PredictorHealth:
                           else self._started_s))
         # Only publishers of another type: ERROR, which explains (and outranks) the staleness.
         only_foreign = bool(foreign) and matching_publishers == 0
-        if since > cfg.stale_timeout_s:
+        if active and since > cfg.stale_timeout_s:
             what = ('no input yet' if self._last_input_s is None
                     else f'no input for {since:.1f} s')
             checks.append(Status(ERROR if only_foreign else STALE, what))
@@ -351,6 +358,10 @@ class PredictorHealth:
             'bodies_not_upright': str(len(up_axis)),
             'input_publishers_of_other_types': str(len(foreign)),
         }
+        if not active:
+            idle = Status(OK, 'not active: nothing measured')
+            return {'predictor': main, 'input rate': idle, 'forecast rate': idle,
+                    'forecast stamps': idle}
         return {'predictor': main, 'input rate': self._input.run(now_s),
                 'forecast rate': self._forecast.run(now_s),
                 'forecast stamps': self._stamps.run()}

@@ -138,6 +138,15 @@ def test_stale_without_input_and_at_start():
     assert s.level == STALE and 'no input for 1.5 s' in s.message
 
 
+def test_an_inactive_node_is_not_stale_and_staleness_counts_from_activation():
+    health = PredictorHealth(HealthConfig(stale_timeout_s=1.0), now_s=0.0)
+    s = health.statuses(5.0, {}, active=False)
+    assert {k: v.level for k, v in s.items()} == dict.fromkeys(s, OK)
+    health.activated(5.0)
+    assert health.statuses(5.5, {})['predictor'].level == OK
+    assert health.statuses(6.5, {})['predictor'].level == STALE
+
+
 def test_input_and_forecast_rates_are_judged_per_body_by_the_worst():
     health = PredictorHealth(HealthConfig(min_input_hz=25.0, max_input_hz=35.0,
                                           min_forecast_hz=20.0), now_s=0.0)
