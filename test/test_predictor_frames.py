@@ -14,6 +14,7 @@
 
 """Frames and diagnostics of the predictor node in its own process, over real DDS."""
 
+import contextlib
 import importlib.util
 from pathlib import Path
 import time
@@ -312,4 +313,32 @@ def test_tf2_source_forecasts_camera_input_in_the_fixed_frame(tmp_path, model_pa
                 for body in ('upright', 'kinect'))
         assert a.frame_id == b.frame_id == 'world'
         np.testing.assert_allclose(a.positions_m, b.positions_m, atol=1e-4)
+        graph.close()
+
+
+def test_a_bad_transform_setting_leaves_the_node_unconfigured_with_the_reason(
+        tmp_path, model_path):
+    cases = {  # node name -> (parameters, what the log and /diagnostics must say)
+        'bad_quaternion': (('fixed_frame:=world', f'static_transform_child:={CAMERA}',
+                            'static_transform_rotation_xyzw:=[0.0, 0.0, 0.0, 0.5]'),
+                           'static_transform_*: rotation quaternion (x, y, z, w) must have '
+                           'unit norm'),
+        'bad_parent': (('fixed_frame:=world', f'static_transform_child:={CAMERA}',
+                        'static_transform_parent:=map'),
+                       "static_transform_parent 'map' must be empty or equal fixed_frame"),
+        'bad_length': (('static_transform_translation_m:=[1.0, 2.0]',),
+                       'static_transform_translation_m must have 3 numbers'),
+    }
+    if importlib.util.find_spec('tf2_ros') is None:  # here: the tf2 source cannot start
+        cases['no_tf2'] = (('fixed_frame:=world',),
+                           'fixed_frame without static_transform_child needs tf2')
+    with contextlib.ExitStack() as stack:
+        for name, (params, _) in cases.items():  # started together: each imports torch
+            stack.enter_context(node_process(_args(model_path, *params, name=name),
+                                             tmp_path / f'{name}.log'))
+        graph = _Graph(stack.enter_context(ros_context()), ())
+        for name, (_, expected) in cases.items():
+            status = graph.wait_status(name, 'predictor', lambda s: _level(s) == 2, 60.0)
+            assert expected in status.message, status.message
+            assert expected in (tmp_path / f'{name}.log').read_text()
         graph.close()

@@ -32,6 +32,7 @@ alive, with the error in its log and on /diagnostics.  With `autostart`
 
 from collections import Counter, deque
 import dataclasses
+import math
 from pathlib import Path
 import sys
 import time
@@ -182,18 +183,33 @@ def validate_parameter(name: str, value) -> str:
     return _validate_frames_and_diagnostics(name, value)
 
 
+# Finite ranges of the frames and diagnostics numbers (each entry of a list).
+_FRAMES_AND_DIAGNOSTICS_RANGES = {
+    'static_transform_translation_m': (-1e4, 1e4),
+    'static_transform_rotation_xyzw': (-1.0, 1.0),
+    'transform_timeout_s': (0.0, 1.0),
+    'diagnostics_window_s': (1.0, 600.0),
+    'input_rate_min_hz': (0.0, 1000.0),
+    'input_rate_max_hz': (0.1, 1000.0),
+    'forecast_rate_min_hz': (0.0, 1000.0),
+    'rate_tolerance': (0.0, 0.99),
+    'max_forecast_delay_s': (0.01, 60.0),
+}
+
+
 def _validate_frames_and_diagnostics(name: str, value) -> str:
     """Return why a frames or diagnostics parameter value is not acceptable ('' if it is)."""
     lengths = {'static_transform_translation_m': 3, 'static_transform_rotation_xyzw': 4}
     if name in lengths and len(value) != lengths[name]:
         return f'{name} must have {lengths[name]} numbers, got {len(value)}'
-    if name in ('diagnostics_window_s', 'max_forecast_delay_s') and not value > 0:
-        return f'{name} must be > 0, got {value}'
-    if name in ('transform_timeout_s', 'input_rate_min_hz', 'input_rate_max_hz',
-                'forecast_rate_min_hz') and not value >= 0:
-        return f'{name} must be >= 0, got {value}'
-    if name == 'rate_tolerance' and not 0 <= value < 1:
-        return f'rate_tolerance must be in [0, 1), got {value}'
+    if name in ('fixed_frame', 'static_transform_parent', 'static_transform_child') \
+            and len(value) > 256:
+        return f'{name} has {len(value)} characters; it takes 0 to 256'
+    if name in _FRAMES_AND_DIAGNOSTICS_RANGES:
+        low, high = _FRAMES_AND_DIAGNOSTICS_RANGES[name]
+        for entry in (value if name in lengths else [value]):
+            if not (math.isfinite(entry) and low <= entry <= high):
+                return f'{name} = {value!r} is outside its range [{low:g}, {high:g}]'
     return ''
 
 
