@@ -120,3 +120,21 @@ def test_real_walking_and_running_stay_far_inside_the_threshold(path):
     ups = np.array([up_direction(p) for p in positions])
     angles = [angle_from_z_deg(u[None]) for u in ups]
     assert max(angles) < 30.0 < UpAxisConfig().max_angle_deg
+
+
+def test_the_up_axis_bench_runs_on_the_fixture_and_writes_json(tmp_path):
+    """bench/up_axis_angles.py, as docs/predictor.md runs it, on the fixture walk."""
+    import json
+    import subprocess
+    import sys
+    bench = Path(__file__).resolve().parents[1] / 'bench' / 'up_axis_angles.py'
+    out = tmp_path / 'up.json'
+    done = subprocess.run([sys.executable, str(bench), '--data', str(FIXTURES / 'asfamc'),
+                           '--json', str(out)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert '| 07_03.amc | walk |' in done.stdout
+    (row,) = json.loads(out.read_text())['rows']
+    assert row['max_angle_deg'] < 10.0 and not row['fired']
+    missing = subprocess.run([sys.executable, str(bench), '--data', str(tmp_path)],
+                             capture_output=True, text=True, timeout=120)
+    assert missing.returncode == 1 and 'set --data' in missing.stderr
