@@ -48,6 +48,9 @@ class Tf2Source(TransformSource):
         self._buffer = tf2_ros.Buffer(cache_time=Duration(seconds=cache_s), node=node)
         self._listener = tf2_ros.TransformListener(self._buffer, None, spin_thread=True)
         self._timeout = Duration(seconds=timeout_s)
+        # source frame -> (the transform's numbers, RigidTransform): the quaternion
+        # conversion (scipy, ~0.13 ms) runs only when the transform changed.
+        self._last: dict = {}
 
     def lookup(self, target_frame: str, source_frame: str,
                stamp_ns: int) -> Optional[RigidTransform]:
@@ -60,4 +63,9 @@ class Tf2Source(TransformSource):
                                                 timeout=self._timeout)
         except tf2_ros.TransformException:
             return None
-        return conv.transform_from_msg(msg)
+        t, q = msg.transform.translation, msg.transform.rotation
+        key = (msg.header.frame_id, t.x, t.y, t.z, q.x, q.y, q.z, q.w)
+        last = self._last.get(source_frame)
+        if last is None or last[0] != key:
+            last = self._last[source_frame] = (key, conv.transform_from_msg(msg))
+        return last[1]
