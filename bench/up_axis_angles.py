@@ -82,8 +82,9 @@ def main(argv=None) -> int:
               f"{r['max_angle_deg']:.1f} | {r['p99_angle_deg']:.1f} | "
               f"{r['longest_above_s']:.2f} | {'yes' if r['fired'] else ''} |")
     total_min = sum(r['seconds'] for r in rows) / 60
-    print(f"{len(rows)} trials, {total_min:.1f} min; fired in "
-          f"{sum(r['fired'] for r in rows)}; skipped {len(skipped)}: {skipped}")
+    fired = sum(r['fired'] for r in rows)
+    print(f'{len(rows)} trials, {total_min:.1f} min; fired in {fired}; skipped '
+          f'{len(skipped)}: {skipped}')
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({'config': vars(config), 'rows': rows,
