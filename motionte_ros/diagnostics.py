@@ -202,12 +202,12 @@ class HealthConfig:
             (self.window_s > 0, 'diagnostics_window_s must be > 0'),
             (self.stale_timeout_s > 0, 'stale_timeout_s must be > 0'),
             (0 <= self.min_input_hz <= self.max_input_hz,
-             'need 0 <= min_input_hz <= max_input_hz'),
-            (self.min_forecast_hz >= 0, 'min_forecast_hz must be >= 0'),
+             'input_rate_min_hz must be >= 0 and <= input_rate_max_hz'),
+            (self.min_forecast_hz >= 0, 'forecast_rate_min_hz must be >= 0'),
             (0 <= self.rate_tolerance < 1, 'rate_tolerance must be in [0, 1)'),
             (self.rate_window_size >= 1, 'rate_window_size must be >= 1'),
             (self.min_stamp_delay_s < self.max_stamp_delay_s,
-             'need min_stamp_delay_s < max_stamp_delay_s'),
+             'max_forecast_delay_s must be > min_stamp_delay_s'),
         ]
         for ok, message in checks:
             if not ok:

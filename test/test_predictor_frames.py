@@ -327,7 +327,7 @@ def test_a_bad_transform_setting_leaves_the_node_unconfigured_with_the_reason(
                         'static_transform_parent:=map'),
                        "static_transform_parent 'map' must be empty or equal fixed_frame"),
         'bad_length': (('static_transform_translation_m:=[1.0, 2.0]',),
-                       'static_transform_translation_m must have 3 numbers'),
+                       'static_transform_translation_m has 2 entries; it takes 3 to 3'),
     }
     if importlib.util.find_spec('tf2_ros') is None:  # here: the tf2 source cannot start
         cases['no_tf2'] = (('fixed_frame:=world',),
