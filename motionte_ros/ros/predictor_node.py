@@ -134,10 +134,11 @@ class PredictorNode(LifecycleNode):
             except InvalidParameterValueException as e:  # its text repeats the whole value
                 # The node stays up with the default; configure fails with the reason
                 # until the parameter is set to an acceptable value.
-                self._startup_refusals[name] = (self._refusal or self._override_refusal(name)
-                                                or str(e)[:300])
+                refusal = self._refusal or self._override_refusal(name) or str(e)[:300]
                 self._parameter_overrides.pop(name, None)
                 self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+                # After the default's declaration, whose on-set call clears a refusal.
+                self._startup_refusals[name] = refusal
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
         if self.get_parameter('autostart').value:
