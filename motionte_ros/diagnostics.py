@@ -315,7 +315,7 @@ class PredictorHealth:
         """
         Return the statuses: 'predictor', 'input rate', 'forecast rate', 'forecast stamps'.
 
-        counters: the cumulative counters (drop/<reason>, ...); up_axis: body ->
+        counters: the cumulative counters (drop/<reason>, evicted, ...); up_axis: body ->
         (angle_deg, seconds) of bodies flagged by frames.UpAxisMonitor;
         foreign: (node, type) publishers of another type on the input topic,
         beside `matching_publishers` of the right type; fix_hint: what to set
@@ -338,6 +338,10 @@ class PredictorHealth:
             names = ', '.join(f'{node or "?"} ({kind})' for node, kind in foreign[:4])
             checks.append(Status(ERROR if only_foreign else WARN,
                                  f'input topic has publishers of another type: {names}'))
+        evicted, refused = recent.get('evicted', 0), recent.get('drop/too_many_bodies', 0)
+        if evicted or refused:  # a body-id flood, or max_bodies too low
+            checks.append(Status(WARN, f'max_bodies reached: {refused} new bodies refused, '
+                                       f'{evicted} replaced in the last {cfg.window_s:g} s'))
         if drops:
             worst = max(drops, key=drops.get)
             checks.append(Status(WARN, f'{sum(drops.values())} frames dropped in the last '

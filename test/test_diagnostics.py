@@ -127,6 +127,18 @@ def test_a_transient_drop_warns_for_one_window_then_the_level_is_ok_again():
     assert s.values['frames_dropped_recent'] == '0'
 
 
+def test_replaced_or_refused_bodies_warn_for_one_window():
+    health = PredictorHealth(HealthConfig(window_s=2.0), now_s=0.0)
+    _feed(health, ['a'], 30, 0, 1)
+    s = health.statuses(1.0, {'evicted': 3, 'drop/too_many_bodies': 5})['predictor']
+    assert s.level == WARN
+    assert 'max_bodies reached: 5 new bodies refused, 3 replaced in the last 2 s' in s.message
+    _feed(health, ['a'], 30, 1, 4)
+    health.statuses(2.0, {'evicted': 3, 'drop/too_many_bodies': 5})
+    assert health.statuses(3.0, {'evicted': 3, 'drop/too_many_bodies': 5})[
+        'predictor'].level == OK
+
+
 def test_stale_without_input_and_at_start():
     health = PredictorHealth(HealthConfig(stale_timeout_s=1.0), now_s=0.0)
     s = health.statuses(2.0, {})
