@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 # One fresh interpreter per backend: start-up as the node would pay it.
-STARTUP_CHILD = r'''
+STARTUP_CHILD = r"""
 import json, resource, sys, time
 t0 = time.perf_counter(); c0 = time.process_time()
 backend, model, onnx_path, frames = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
@@ -68,7 +68,7 @@ rss = [l for l in open('/proc/self/status') if l.startswith('VmRSS')][0].split()
 print(json.dumps({'import_s': t_import - t0, 'load_s': t_load - t_import,
                   'first_forward_s': t_first - t_load, 'total_s': t_first - t0,
                   'cpu_s': time.process_time() - c0, 'rss_mb': int(rss) / 1024}))
-'''
+"""
 
 
 def export(model_path: Path, onnx_path: Path, layers):

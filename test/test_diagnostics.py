@@ -207,7 +207,7 @@ def test_a_foreign_publisher_and_a_tilted_body_are_reported_with_their_fix():
 
 
 def test_bad_health_config_is_refused():
-    with pytest.raises(ValueError, match='input_rate_min_hz must be >= 0 and <= input_rate_max_hz'):
+    with pytest.raises(ValueError, match='input_rate_min_hz must be >= 0 and <= input_rate_max'):
         HealthConfig(min_input_hz=50.0, max_input_hz=30.0)
     with pytest.raises(ValueError, match='diagnostics_window_s'):
         HealthConfig(window_s=0.0)

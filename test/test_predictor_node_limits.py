@@ -30,8 +30,8 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from motionte_ros import skeleton  # noqa: E402, I100
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
+from motionte_ros import skeleton  # noqa: E402
 from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
