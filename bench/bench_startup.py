@@ -47,7 +47,7 @@ TOPIC = '/bench/startup_skeletons'
 ACTIVE_LINE = 'active: forecasting'
 
 # The node's start-up phase by phase, in a fresh interpreter (argv: spawn time, model).
-BREAKDOWN_CHILD = r'''
+BREAKDOWN_CHILD = r"""
 import json, sys, time
 marks = [('interpreter', time.time() - float(sys.argv[1]), None)]
 def mark(name, t0=[time.perf_counter(), time.process_time()]):
@@ -87,7 +87,7 @@ mark('first forward pass')
 print(json.dumps([m for m in marks if m[0] != '-']))
 node.destroy_node()
 rclpy.shutdown()
-'''
+"""
 
 
 def cpu_s(pid: int) -> float:
