@@ -56,7 +56,7 @@ class _Manager:
                                       RELIABLE)
 
     def _on_diagnostics(self, msg):
-        self.diagnostics += [s for s in msg.status if s.name.startswith(f'{self.name}:')]
+        self.diagnostics += [s for s in msg.status if s.name == f'{self.name}: predictor']
 
     def call(self, client, request, timeout_s=60.0):
         assert client.wait_for_service(timeout_sec=60.0), f'no service {client.srv_name}'

@@ -31,6 +31,7 @@ alive, with the error in its log and on /diagnostics.  With `autostart`
 """
 
 from collections import Counter, deque
+import dataclasses
 from pathlib import Path
 import sys
 import time
@@ -38,7 +39,8 @@ from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
+from motionte_ros import checkpoint, cpu, diagnostics, paths, skeleton, trackers
+from motionte_ros.frames import RigidTransform, StaticTransform, UpAxisMonitor
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
@@ -88,6 +90,20 @@ def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
     return descriptor
 
 
+def _health_config(p: dict) -> diagnostics.HealthConfig:
+    """Return the diagnostics thresholds of node parameters `p`."""
+    return diagnostics.HealthConfig(
+        window_s=p['diagnostics_window_s'], stale_timeout_s=p['stale_timeout_s'],
+        min_input_hz=p['input_rate_min_hz'], max_input_hz=p['input_rate_max_hz'],
+        min_forecast_hz=p['forecast_rate_min_hz'], rate_tolerance=p['rate_tolerance'],
+        max_stamp_delay_s=p['max_forecast_delay_s'])
+
+
+def _type_name(msg_type) -> str:
+    """Return a message class's graph name, e.g. 'motionte_ros/msg/Skeleton'."""
+    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
+
+
 def _qos(choice: str, depth: int) -> QoSProfile:
     if choice == 'sensor_data':
         return QoSProfile(depth=depth, reliability=qos_profile_sensor_data.reliability,
@@ -120,10 +136,11 @@ class PredictorNode(LifecycleNode):
             except InvalidParameterValueException as e:  # its text repeats the whole value
                 # The node stays up with the default; configure fails with the reason
                 # until the parameter is set to an acceptable value.
-                reason = self._refusal or self._override_refusal(name) or str(e)[:300]
+                refusal = self._refusal or self._override_refusal(name) or str(e)[:300]
                 self._parameter_overrides.pop(name, None)
                 self.declare_parameter(name, spec.default, parameter_descriptor(spec))
-                self._startup_refusals[name] = reason  # after: declaring the default clears it
+                # After the default's declaration, whose on-set call clears a refusal.
+                self._startup_refusals[name] = refusal
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(1.0, self._publish_diagnostics)
         if self.get_parameter('autostart').value:
@@ -173,6 +190,9 @@ class PredictorNode(LifecycleNode):
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
             joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
+        self._transforms = self._transform_source(p)
+        self._up_axis = UpAxisMonitor()
+        self._health = diagnostics.PredictorHealth(_health_config(p), time.monotonic())
         out_qos = _qos(p['output_qos'], p['qos_depth'])
         self._forecast_pub = self.create_lifecycle_publisher(MotionForecast, '~/forecast',
                                                              out_qos)
@@ -192,6 +212,7 @@ class PredictorNode(LifecycleNode):
             'pose_array': (PoseArray, lambda msg: (conv.pose_array_to_frame(
                 msg, self._pose_names, p['pose_array_body_id']),)),
         }[p['input_type']]
+        self._input_type_name = _type_name(self._msg_type)
         self._arrival_ns: Dict[str, int] = {}     # body -> monotonic arrival of its newest frame
         self._marker_ns: Dict[str, int] = {}      # body -> monotonic time of its last markers
         self._markers_of: Dict[str, Tuple[str, int]] = {}  # body -> (frame_id, marker count)
@@ -201,7 +222,6 @@ class PredictorNode(LifecycleNode):
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
         self._node_drops: Counter = Counter()  # messages dropped before the predictor
-        self._diag_counts: Dict[str, int] = {}  # the counters at the last /diagnostics
         self._input_publishers = 0  # publishers of input_topic at the last /diagnostics
         released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
@@ -219,6 +239,7 @@ class PredictorNode(LifecycleNode):
                                                    _qos(p['input_qos'], p['qos_depth']),
                                                    raw=self._raw_input)
         self._predict_timer = self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
+        self._health.activated(time.monotonic())
         self.get_logger().info(f'active: forecasting {p["input_topic"]}')
         return super().on_activate(state)
 
@@ -274,6 +295,7 @@ class PredictorNode(LifecycleNode):
         self.checkpoint = None
         self.predictor = None
         self._params = None
+        self._transforms = None  # a tf2 listener stops with it
 
     def destroy_node(self):
         """Release the model and the node's entities."""
@@ -334,6 +356,7 @@ class PredictorNode(LifecycleNode):
         taken = len(msgs)
         while msgs:
             arrival_ns = time.perf_counter_ns()
+            self._health.input_message(time.monotonic())
             touched = []
             for queued in msgs:
                 for frame in self._frames_of(queued):
@@ -369,6 +392,9 @@ class PredictorNode(LifecycleNode):
         return msgs
 
     def _ingest(self, frame: conv.SkeletonFrame, arrival_ns: int) -> bool:
+        frame = self._to_fixed_frame(frame)
+        if frame is None:
+            return False
         evicted = self.predictor.counts['evicted']
         verdict = self.predictor.add_frame(
             frame.body_id, frame.stamp_ns, frame.frame_id, frame.joint_names,
@@ -380,7 +406,66 @@ class PredictorNode(LifecycleNode):
             if verdict not in RESET_REASONS:
                 return False
         self._arrival_ns[frame.body_id] = arrival_ns
+        self._health.frame_accepted(frame.body_id, time.monotonic())
         return True
+
+    # ------------------------------------------------------------- frames
+
+    def _transform_source(self, p: dict):
+        """Return the source of transforms into fixed_frame (None: no fixed_frame)."""
+        if not p['fixed_frame']:
+            return None
+        if not p['static_transform_child']:
+            from motionte_ros.ros.tf2_source import Tf2Source
+            return Tf2Source(self, p['transform_timeout_s'])
+        parent = p['static_transform_parent'] or p['fixed_frame']
+        if parent != p['fixed_frame']:
+            raise ValueError(f'static_transform_parent {parent!r} must be empty or equal '
+                             f'fixed_frame {p["fixed_frame"]!r}')
+        try:
+            return StaticTransform(RigidTransform.from_xyzw(
+                parent, p['static_transform_child'], p['static_transform_translation_m'],
+                p['static_transform_rotation_xyzw']))
+        except ValueError as e:
+            raise ValueError(f'static_transform_*: {e}') from None
+
+    def _to_fixed_frame(self, frame: conv.SkeletonFrame):
+        """Return `frame` in fixed_frame at its stamp; None (a counted drop) if impossible."""
+        fixed = self._params['fixed_frame']
+        if not fixed or frame.frame_id == fixed:
+            return frame
+        transform = self._transforms.lookup(fixed, frame.frame_id, frame.stamp_ns)
+        if transform is None:
+            self._node_drops['no_transform'] += 1
+            self._warn('no_transform', frame.body_id, detail=(
+                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
+                f'its stamp; {self._frame_hint()}'))
+            return None
+        return dataclasses.replace(frame, frame_id=fixed,
+                                   positions_m=transform.apply(frame.positions_m))
+
+    def _frame_hint(self) -> str:
+        """Return what to set when input is in the wrong frame."""
+        p = self._params
+        if not p['fixed_frame']:
+            return ('set fixed_frame to a Z-up frame (and static_transform_* for a fixed '
+                    'camera, else tf2 provides the transform)')
+        if p['static_transform_child']:
+            return ('check static_transform_child and static_transform_rotation_xyzw (the '
+                    'camera orientation in fixed_frame)')
+        return f'check that fixed_frame {p["fixed_frame"]!r} is Z up and the tf tree'
+
+    def _check_input_type(self):
+        """Return (publishers of another type on the input topic, publishers of ours)."""
+        publishers = [(info.node_name, info.topic_type) for info in
+                      self.get_publishers_info_by_topic(self._input_sub.topic_name)]
+        foreign = diagnostics.foreign_publishers(self._input_type_name, publishers)
+        if foreign:
+            names = ', '.join(f'{node} ({kind})' for node, kind in foreign[:4])
+            self._warn('wrong_input_type', '', detail=(
+                f'{self._input_sub.topic_name} has publishers of another type than '
+                f'{self._input_type_name}: {names}; set input_type or input_topic'))
+        return foreign, len(publishers) - len(foreign)
 
     def _hint(self, reason: str) -> str:
         """Return what a warning about `reason` adds: the limit hit, the parameter to change."""
@@ -433,6 +518,8 @@ class PredictorNode(LifecycleNode):
                     self._handle_input(queued)
                 self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
+            self._health.forget(body_id)
+            self._up_axis.forget(body_id)
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
             self._delete_markers(body_id, self._now_ns())
@@ -454,7 +541,9 @@ class PredictorNode(LifecycleNode):
             return
         self._inference_ms.append(self.predictor.last_inference_s * 1e3)
         names = skeleton.JOINT_NAMES
+        now_s, clock_s = time.monotonic(), self._now_ns() / 1e9
         for out in outputs:
+            self._health.forecast_published(out.body_id, now_s, out.stamp_ns / 1e9, clock_s)
             self._forecast_pub.publish(conv.forecast_to_msg(conv.ForecastData(
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
@@ -467,6 +556,7 @@ class PredictorNode(LifecycleNode):
     def _publish_side_outputs(self, outputs):
         """Publish features and actions; leave markers to the timer (not latency-critical)."""
         for out in outputs:
+            self._up_axis.update(out.body_id, out.stamp_ns, out.observed_m)
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
@@ -512,13 +602,10 @@ class PredictorNode(LifecycleNode):
         memory = process_memory_mb()
         drops = {k: v for k, v in counts.items() if k.startswith('drop/')}
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
-        # Since the last /diagnostics: a body-id flood (or max_bodies too low) raises the level.
-        evicted, refused = (counts.get(k, 0) - self._diag_counts.get(k, 0)
-                            for k in ('evicted', 'drop/too_many_bodies'))
-        self._diag_counts = dict(counts)
-        topic = self.resolve_topic_name(self._params['input_topic'])
-        publishers = self.count_publishers(topic)
-        if publishers < self._input_publishers:
+        foreign, matching = self._check_input_type() if self._input_sub else ((), 0)
+        publishers = len(foreign) + matching
+        if publishers < self._input_publishers:  # (rclpy's Node has its own _publishers)
+            topic = self.resolve_topic_name(self._params['input_topic'])
             self.get_logger().info(f'{topic}: {publishers} publishers '
                                    f'(was {self._input_publishers})')
         self._input_publishers = publishers
@@ -543,18 +630,24 @@ class PredictorNode(LifecycleNode):
             'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
             **drops, **resets,
         }
-        level = 'WARN' if drops or evicted else 'OK'
-        message = (f'{sum(drops.values())} frames dropped' if drops
-                   else f'{values["bodies_tracked"]} bodies tracked')
-        if evicted or refused:
-            message = (f'max_bodies reached: {refused} new bodies refused, {evicted} replaced '
-                       f'in the last second; {message}')
+        up_axis = self._up_axis.flagged()
+        for body_id, (angle_deg, off_s) in up_axis.items():
+            self._warn('up_axis', body_id, detail=(
+                f'up (pelvis -> neck) is {angle_deg:.0f} deg from +Z of '
+                f'{self._params["fixed_frame"] or "its frame"} for {off_s:.1f} s: the model '
+                f'needs Z-up input; {self._frame_hint()}'))
+        statuses = self._health.statuses(time.monotonic(), counts, up_axis, foreign, matching,
+                                         self._frame_hint(), active=state == 'active')
+        main = statuses.pop('predictor')
+        values.update(main.values)
+        message = main.message or f'{values["bodies_tracked"]} bodies tracked'
         if state != 'active':
             message = f'{state}: {message}'
-
-        status = conv.diagnostic_status(f'{self.get_name()}: predictor', level, message,
-                                        values)
-        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
+        name = self.get_name()
+        status = conv.diagnostic_status(f'{name}: predictor', main.level_name, message, values)
+        others = [conv.diagnostic_status(f'{name}: {key}', s.level_name, s.message, s.values)
+                  for key, s in statuses.items()]
+        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status] + others))
 
 
 def main(args=None) -> int:
