@@ -68,7 +68,7 @@ def main() -> int:
                              history=qos_profile_sensor_data.history)
     node.create_subscription(Skeleton, '/bench/skeletons', relay, sensor_data, raw=True)
     node.create_timer(1.0, diagnostics)
-    executor = make_executor()  # $MOTIONTE_EXECUTOR, as the predictor node
+    executor = make_executor(default='events')  # as the predictor node ($MOTIONTE_EXECUTOR)
     executor.add_node(node)
     try:
         spin(executor)

@@ -510,7 +510,8 @@ class PredictorNode(LifecycleNode):
 def main(args=None) -> int:
     """Run the predictor node until SIGINT, SIGTERM or its shutdown transition (exit 0)."""
     return run_node(PredictorNode, 'motion_predictor',
-                    (checkpoint.CheckpointError, ValueError, ParameterException), args)
+                    (checkpoint.CheckpointError, ValueError, ParameterException), args,
+                    executor_name='events')  # lower latency: docs/predictor.md, Executor
 
 
 if __name__ == '__main__':

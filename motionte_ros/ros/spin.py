@@ -30,14 +30,15 @@ EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/predi
 EXECUTORS = ('single', 'events')
 
 
-def make_executor(context=None) -> Executor:
+def make_executor(context=None, default: str = 'single') -> Executor:
     """
-    Return the executor named by $MOTIONTE_EXECUTOR: `single` (default) or `events`.
+    Return the executor named by $MOTIONTE_EXECUTOR, else `default`: `single` or `events`.
 
-    `events` is rclpy.experimental.EventsExecutor; bench/bench_latency.py
-    --executors compares the two (docs/predictor.md has the numbers).
+    `events` is rclpy.experimental.EventsExecutor, the predictor's default
+    (lower latency, measured: bench/bench_latency.py --executors single,events,
+    docs/predictor.md); `single` is rclpy's SingleThreadedExecutor.
     """
-    choice = os.environ.get(EXECUTOR_ENV, 'single') or 'single'
+    choice = os.environ.get(EXECUTOR_ENV, '') or default
     if choice == 'single':
         return SingleThreadedExecutor(context=context)
     if choice == 'events':
@@ -62,7 +63,8 @@ def spin(executor: Executor):
 
 def run_node(make_node: Callable[[], Node], name: str,
              startup_errors: Tuple[Type[BaseException], ...] = (ValueError,),
-             args=None, on_exit: Optional[Callable[[Node], None]] = None) -> int:
+             args=None, on_exit: Optional[Callable[[Node], None]] = None,
+             executor_name: str = 'single') -> int:
     """
     Create a node and spin it; return 0 after SIGINT or SIGTERM, 1 if it cannot start.
 
@@ -73,14 +75,15 @@ def run_node(make_node: Callable[[], Node], name: str,
     that is publishing; that is a clean stop too.  `startup_errors` raised
     while the node is being made are printed as one line naming the node;
     anything else is a bug and propagates.  `on_exit` runs before the node is
-    destroyed (e.g. to write a report).
+    destroyed (e.g. to write a report).  `executor_name`: make_executor's
+    default ($MOTIONTE_EXECUTOR overrides it).
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node: Optional[Node] = None
     executor: Optional[Executor] = None
     try:
-        executor = make_executor()
+        executor = make_executor(default=executor_name)
         node = make_node()
         executor.add_node(node)
         spin(executor)
