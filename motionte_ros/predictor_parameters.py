@@ -131,6 +131,42 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'release_gpu_libraries': ParameterSpec(
         True, 'page out the CUDA libraries of a CUDA build of torch, which this CPU node '
         'never runs (~300 MB of resident memory)'),
+    # Frames (docs/predictor.md, Frames).
+    'fixed_frame': _text('', 'gravity-aligned, Z-up frame the model sees: every input frame '
+                         'is transformed into it at its stamp and all outputs are published '
+                         'in it; empty: the input frame as it is'),
+    'static_transform_parent': _text('', 'static transform: its parent frame (empty: '
+                                     'fixed_frame, the only one allowed)'),
+    'static_transform_child': _text('', 'static transform: the input (camera) frame it maps '
+                                    'into fixed_frame; empty: transforms come from tf2 (/tf, '
+                                    '/tf_static)'),
+    'static_transform_translation_m': ParameterSpec(
+        [0.0, 0.0, 0.0], "static transform: the child frame's origin in the parent frame, "
+        'x y z metres', low=-1e4, high=1e4, min_length=3, max_length=3),
+    'static_transform_rotation_xyzw': ParameterSpec(
+        [0.0, 0.0, 0.0, 1.0], "static transform: the child frame's orientation in the "
+        'parent frame, unit quaternion x y z w', low=-1.0, high=1.0, min_length=4,
+        max_length=4),
+    'transform_timeout_s': ParameterSpec(
+        0.05, "tf2: how long a lookup at a frame's stamp may wait; a frame without a "
+        'transform is dropped (no_transform)', low=0.0, high=1.0),
+    # Diagnostics (docs/predictor.md, Diagnostics).
+    'diagnostics_window_s': ParameterSpec(
+        10.0, 'the recent window that drop levels are computed from', low=1.0, high=600.0),
+    'input_rate_min_hz': ParameterSpec(
+        10.0, 'least acceptable input rate per body, frames/s (FrequencyStatus)', low=0.0,
+        high=1000.0),
+    'input_rate_max_hz': ParameterSpec(
+        250.0, 'largest acceptable input rate per body, frames/s (FrequencyStatus)', low=0.1,
+        high=1000.0),
+    'forecast_rate_min_hz': ParameterSpec(
+        10.0, 'least acceptable forecast rate per body (FrequencyStatus)', low=0.0,
+        high=1000.0),
+    'rate_tolerance': ParameterSpec(
+        0.1, 'relative tolerance on the rate bounds (FrequencyStatus)', low=0.0, high=0.99),
+    'max_forecast_delay_s': ParameterSpec(
+        0.5, 'oldest acceptable forecast stamp at publishing, s (TimeStampStatus)', low=0.01,
+        high=60.0),
 }
 
 
