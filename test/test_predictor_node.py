@@ -146,9 +146,10 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
             forecast_interval_s=1 / 60, feature_layers=('bottleneck',), classify=True))
         for i, (s, pose) in enumerate(zip(stamps, motion)):
             graph.publish(conv.skeleton_to_msg(int(s), 'world', 'clean', NAMES, pose))
-            reference.add_frame('clean', int(s), 'world', NAMES, pose)
+            if i > 0:  # the flood left max_bodies tracked: a new body gets a slot on frame 2
+                reference.add_frame('clean', int(s), 'world', NAMES, pose)
             # In lock-step once forecasts flow, so a loaded machine loses no input frame.
-            if i < 15:
+            if i < 16:
                 time.sleep(0.02)
             else:
                 assert spin_until(graph.executor, lambda: any(
@@ -184,7 +185,7 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
             arrays = graph.got[DiagnosticArray]
             return {kv.key: kv.value for kv in arrays[-1].status[0].values} if arrays else {}
         assert spin_until(graph.executor,
-                          lambda: int(diagnostics().get('forecasts', 0)) >= 105, 10.0)
+                          lambda: int(diagnostics().get('forecasts', 0)) >= 104, 10.0)
         values = diagnostics()
         for key, count in (('drop/empty', 1), ('drop/root_missing', 1),
                            ('drop/length_mismatch', 2), ('drop/duplicate_joint_names', 1),
@@ -192,9 +193,10 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
                            ('drop/future_stamp', 1), ('reset_backwards', 1),
                            ('reset_frame_id', 1), ('drop/malformed', 2)):
             assert int(values[key]) == count, (key, values)
-        assert int(values['bodies_evicted']) >= 30
-        # Warm-up: the first forecast comes once 0.25 s are buffered (the 16th frame).
-        assert int(values['forecasts']) == 120 - 15
+        assert int(values['drop/too_many_bodies']) == 40 - 9 + 1  # flood ids and clean's first
+        assert int(values['bodies_evicted']) >= 1
+        # Warm-up: the first forecast comes once 0.25 s are buffered (the 17th frame).
+        assert int(values['forecasts']) == 120 - 16
         assert float(values['inference_ms_p50']) > 0
         assert proc.poll() is None, 'the node died'
         graph.close()
