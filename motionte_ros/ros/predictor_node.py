@@ -221,7 +221,7 @@ class PredictorNode(LifecycleNode):
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
         self._node_drops: Counter = Counter()  # messages dropped before the predictor
-        self._publishers = 0  # publishers of input_topic at the last /diagnostics
+        self._input_publishers = 0  # of input_topic at the last /diagnostics
         released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
@@ -603,10 +603,10 @@ class PredictorNode(LifecycleNode):
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
         foreign, matching = self._check_input_type() if self._input_sub else ((), 0)
         publishers = len(foreign) + matching
-        if publishers < self._publishers:
+        if publishers < self._input_publishers:
             self.get_logger().info(f'{self._input_sub.topic_name}: {publishers} publishers '
-                                   f'(was {self._publishers})')
-        self._publishers = publishers
+                                   f'(was {self._input_publishers})')
+        self._input_publishers = publishers
 
         def percentile(values, q) -> str:
             return f'{np.percentile(values, q):.3f}' if values else 'nan'
