@@ -130,6 +130,7 @@ class PredictorNode(LifecycleNode):
         self._startup_refusals: Dict[str, str] = {}  # name -> why its start-up value was refused
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, spec in PARAMETERS.items():
+            self._refusal = ''
             try:
                 self.declare_parameter(name, spec.default, parameter_descriptor(spec))
             except InvalidParameterValueException as e:  # its text repeats the whole value
@@ -221,7 +222,7 @@ class PredictorNode(LifecycleNode):
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
         self._node_drops: Counter = Counter()  # messages dropped before the predictor
-        self._input_publishers = 0  # of input_topic at the last /diagnostics
+        self._input_publishers = 0  # publishers of input_topic at the last /diagnostics
         released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
@@ -603,8 +604,9 @@ class PredictorNode(LifecycleNode):
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
         foreign, matching = self._check_input_type() if self._input_sub else ((), 0)
         publishers = len(foreign) + matching
-        if publishers < self._input_publishers:
-            self.get_logger().info(f'{self._input_sub.topic_name}: {publishers} publishers '
+        if publishers < self._input_publishers:  # (rclpy's Node has its own _publishers)
+            topic = self.resolve_topic_name(self._params['input_topic'])
+            self.get_logger().info(f'{topic}: {publishers} publishers '
                                    f'(was {self._input_publishers})')
         self._input_publishers = publishers
 
@@ -651,7 +653,8 @@ class PredictorNode(LifecycleNode):
 def main(args=None) -> int:
     """Run the predictor node until SIGINT, SIGTERM or its shutdown transition (exit 0)."""
     return run_node(PredictorNode, 'motion_predictor',
-                    (checkpoint.CheckpointError, ValueError, ParameterException), args)
+                    (checkpoint.CheckpointError, ValueError, ParameterException), args,
+                    executor_name='events')  # lower latency: docs/predictor.md, Executor
 
 
 if __name__ == '__main__':
