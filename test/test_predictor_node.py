@@ -15,8 +15,6 @@
 """The predictor node in its own process, over real DDS: inputs, outputs, bad input, exits."""
 
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -148,9 +146,10 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
             forecast_interval_s=1 / 60, feature_layers=('bottleneck',), classify=True))
         for i, (s, pose) in enumerate(zip(stamps, motion)):
             graph.publish(conv.skeleton_to_msg(int(s), 'world', 'clean', NAMES, pose))
-            reference.add_frame('clean', int(s), 'world', NAMES, pose)
+            if i > 0:  # the flood left max_bodies tracked: a new body gets a slot on frame 2
+                reference.add_frame('clean', int(s), 'world', NAMES, pose)
             # In lock-step once forecasts flow, so a loaded machine loses no input frame.
-            if i < 15:
+            if i < 16:
                 time.sleep(0.02)
             else:
                 assert spin_until(graph.executor, lambda: any(
@@ -186,7 +185,7 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
             arrays = graph.got[DiagnosticArray]
             return {kv.key: kv.value for kv in arrays[-1].status[0].values} if arrays else {}
         assert spin_until(graph.executor,
-                          lambda: int(diagnostics().get('forecasts', 0)) >= 105, 10.0)
+                          lambda: int(diagnostics().get('forecasts', 0)) >= 104, 10.0)
         values = diagnostics()
         for key, count in (('drop/empty', 1), ('drop/root_missing', 1),
                            ('drop/length_mismatch', 2), ('drop/duplicate_joint_names', 1),
@@ -194,9 +193,10 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
                            ('drop/future_stamp', 1), ('reset_backwards', 1),
                            ('reset_frame_id', 1), ('drop/malformed', 2)):
             assert int(values[key]) == count, (key, values)
-        assert int(values['bodies_evicted']) >= 30
-        # Warm-up: the first forecast comes once 0.25 s are buffered (the 16th frame).
-        assert int(values['forecasts']) == 120 - 15
+        assert int(values['drop/too_many_bodies']) == 40 - 9 + 1  # flood ids and clean's first
+        assert int(values['bodies_evicted']) >= 1
+        # Warm-up: the first forecast comes once 0.25 s are buffered (the 17th frame).
+        assert int(values['forecasts']) == 120 - 16
         assert float(values['inference_ms_p50']) > 0
         assert proc.poll() is None, 'the node died'
         graph.close()
@@ -260,28 +260,6 @@ def test_pose_array_input_with_sensor_data_qos(tmp_path, model_path):
         graph.close()
 
 
-def test_a_bad_model_file_or_parameter_stops_the_node_at_start_up(tmp_path, model_path):
-    missing = tmp_path / 'missing.pt'
-    mismatched = tmp_path / 'mismatched.pt'
-    torch.save({'format': 'something else'}, mismatched)
-    cases = {  # arguments -> what stderr must say
-        (f'model_path:={missing}',): f'{missing}: no such checkpoint file',
-        (f'model_path:={mismatched}',): f'{mismatched}: not a motionte checkpoint',
-        (f'model_path:={model_path}', 'predict_rate_hz:=-5.0'): 'predict_rate_hz must be > 0',
-    }
-    procs = {}
-    for params, expected in cases.items():  # started together: each imports torch
-        args = [sys.executable, *NODE, '--ros-args']
-        for p in params:
-            args += ['-p', p]
-        procs[expected] = subprocess.Popen(args, stdout=subprocess.PIPE,
-                                           stderr=subprocess.PIPE, text=True)
-    for expected, proc in procs.items():
-        _, stderr = proc.communicate(timeout=60)
-        assert proc.returncode == 1, stderr
-        assert expected in stderr
-
-
 def test_parameters_are_validated_when_set(model_path):
     from motionte_ros.ros.predictor_node import PredictorNode
     from rclpy.exceptions import ParameterException
@@ -292,11 +270,11 @@ def test_parameters_are_validated_when_set(model_path):
         for descriptor in node.describe_parameters(['model_path', 'marker_horizons_ms']):
             assert descriptor.description
         bad = node.set_parameters([Parameter('marker_horizons_ms', value=[-1.0])])[0]
-        assert not bad.successful and 'positive horizons' in bad.reason
+        assert not bad.successful and 'outside its range' in bad.reason
         good = node.set_parameters([Parameter('marker_horizons_ms', value=[100.0, 300.0])])[0]
         assert good.successful
         frozen = node.set_parameters([Parameter('input_topic', value='other')])[0]
-        assert not frozen.successful  # read-only: set at start-up only
+        assert not frozen.successful and 'unconfigured' in frozen.reason  # configured now
         node.destroy_node()
         explicit = ','.join(['hips'] + [''] * 23)
         node = PredictorNode(context=context, parameter_overrides=[
@@ -304,10 +282,18 @@ def test_parameters_are_validated_when_set(model_path):
             Parameter('joint_mapping', value=explicit)])
         assert node.predictor.config.joint_mapping == ('hips',) + ('',) * 23
         node.destroy_node()
-        with pytest.raises(ParameterException, match='unknown tracker preset'):
+        # A bad start-up value: the node stays unconfigured with the reason (see
+        # test_predictor_lifecycle.py for the same over DDS).
+        node = PredictorNode(context=context, parameter_overrides=[
+            Parameter('model_path', value=str(model_path)),
+            Parameter('joint_mapping', value='kinect_v1')])
+        assert node.lifecycle_state() == 'unconfigured'
+        assert 'unknown tracker preset' in node._error
+        node.destroy_node()
+        # A value of the wrong type is refused by rclpy itself: no node at all.
+        with pytest.raises(ParameterException):
             PredictorNode(context=context, parameter_overrides=[
-                Parameter('model_path', value=str(model_path)),
-                Parameter('joint_mapping', value='kinect_v1')])
+                Parameter('predict_rate_hz', value='fast')])
 
 
 def test_marker_building_and_tracker_message_parsing():

@@ -21,9 +21,17 @@ input callback when the body is due (lowest input-to-forecast latency); a
 timer at predict_rate_hz forgets stale bodies, and with infer_on_input off it
 runs the inference for every body with new data, batched.  Parameters:
 config/predict.yaml; see docs/predictor.md.
+
+A managed (lifecycle) node: configure validates the parameters and loads the
+model, activate subscribes and starts inference, deactivate unsubscribes (no
+inference, no CPU spent on input), cleanup frees the model, shutdown exits
+the process with status 0.  A failed configure leaves the node unconfigured,
+alive, with the error in its log and on /diagnostics.  With `autostart`
+(default) the node configures and activates itself at start-up.
 """
 
 from collections import Counter, deque
+import dataclasses
 from pathlib import Path
 import sys
 import time
@@ -31,66 +39,29 @@ from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from motionte_ros import checkpoint, cpu, paths, skeleton, trackers
+from motionte_ros import checkpoint, cpu, diagnostics, paths, skeleton, trackers
+from motionte_ros.frames import RigidTransform, StaticTransform, UpAxisMonitor
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
                                     RESET_REASONS)
+from motionte_ros.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
+                                               ParameterSpec, validate_parameter)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import ParameterException
-from rclpy.node import Node
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.lifecycle import Node as LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
-QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
+EXIT_DELAY_S = 0.2   # after the shutdown transition: time to answer change_state, then exit
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
-
-# name -> (default, description, changeable while running)
-PARAMETERS = {
-    'model_path': ('', 'checkpoint file (.pt); empty: the shipped model in '
-                   'share/motionte_ros/models, else the source tree models/', False),
-    'input_topic': ('skeletons', 'topic of the observed bodies', False),
-    'input_type': ('skeleton', 'message type of input_topic: skeleton (motionte_ros/Skeleton)'
-                   ', kinect_markers (Azure Kinect MarkerArray) or pose_array', False),
-    'joint_mapping': ('standard', 'tracker preset (standard, azure_kinect, zed_body_34, '
-                      'zed_body_38, mediapipe_33) or 24 comma-separated tracker joint names '
-                      'in standard-joint order (a+b averages, empty = missing)', False),
-    'pose_array_joint_order': ('', 'joint names of the PoseArray poses, comma-separated, or '
-                               'a preset name; empty: the joint_mapping preset order', False),
-    'pose_array_body_id': ('0', 'body_id given to PoseArray input', False),
-    'predict_rate_hz': (60.0, 'forecasts per second per body at most', False),
-    'infer_on_input': (True, 'forecast in the input callback when a body is due (low '
-                       'latency); false: in the timer, batched across bodies', False),
-    'marker_horizons_ms': ([200.0, 500.0, 1000.0], 'forecast horizons drawn as markers', True),
-    'markers_rate_hz': (15.0, 'marker updates per second per body, drawn while ~/markers has '
-                        'a subscriber; 0 = no markers', True),
-    'feature_layer': ('bottleneck', "layer published on ~/features ('lower', 'bottleneck', "
-                      "'upper', ...); empty: none", False),
-    'classify': (True, 'publish action estimates on ~/action (needs a classifier)', False),
-    'uncertainty_samples': (0, 'Monte-Carlo dropout passes for the forecast std; 0 = off',
-                            False),
-    'max_bodies': (10, 'bodies tracked at once; the least recently seen is evicted', False),
-    'stale_timeout_s': (1.0, 'a body without data for this long is forgotten', False),
-    'max_gap_s': (0.5, 'a longer gap between two frames of a body resets its buffer', False),
-    'warmup': ('pad', "before a full window: 'pad' with the first frame or 'wait'", False),
-    'extrapolate_root': (False, 'move the root on at its last velocity in forecasts', False),
-    'input_qos': ('sensor_data', 'input QoS: sensor_data (best effort), reliable or '
-                  'best_effort', False),
-    'output_qos': ('reliable', 'output QoS: reliable, best_effort or sensor_data', False),
-    'qos_depth': (100, 'history depth of the input and output queues: messages beyond it '
-                  'are lost unseen when inference falls behind, so keep it above the '
-                  'frames that arrive during one slow inference', False),
-    'num_threads': (1, 'torch CPU threads for inference', False),
-    'release_gpu_libraries': (True, 'page out the CUDA libraries of a CUDA build of torch, '
-                              'which this CPU node never runs (~300 MB of resident memory)',
-                              False),
-}
+MAX_STALE_LOGGED = 5  # stale bodies named in the log per timer tick; the rest counted
 
 
 def default_model_path() -> Path:
@@ -103,44 +74,34 @@ def default_model_path() -> Path:
     return found
 
 
-def _names_of(spec: str):
-    """Return a preset name, or the comma-separated entries of an explicit list."""
-    spec = spec.strip()
-    return spec if ',' not in spec else [e.strip() for e in spec.split(',')]
+def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """Return the descriptor of a parameter: its description, range and limits."""
+    # Not read_only: a lifecycle node takes new start-up values while unconfigured
+    # (the on-set callback refuses them while configured).
+    descriptor = ParameterDescriptor(
+        description=spec.description + ('' if spec.dynamic else ' (set while unconfigured)'),
+        additional_constraints=spec.constraints())
+    if spec.low is not None and isinstance(spec.default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=1)]
+    elif spec.low is not None:  # a float, or each entry of a float list
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    return descriptor
 
 
-def _mapping_spec(spec: str) -> tuple:
-    """Return PredictorConfig.joint_mapping for a joint_mapping parameter value."""
-    names = _names_of(spec)
-    return (names,) if isinstance(names, str) else tuple(names)
+def _health_config(p: dict) -> diagnostics.HealthConfig:
+    """Return the diagnostics thresholds of node parameters `p`."""
+    return diagnostics.HealthConfig(
+        window_s=p['diagnostics_window_s'], stale_timeout_s=p['stale_timeout_s'],
+        min_input_hz=p['input_rate_min_hz'], max_input_hz=p['input_rate_max_hz'],
+        min_forecast_hz=p['forecast_rate_min_hz'], rate_tolerance=p['rate_tolerance'],
+        max_stamp_delay_s=p['max_forecast_delay_s'])
 
 
-def validate_parameter(name: str, value) -> str:
-    """Return why `value` is not acceptable for parameter `name` ('' if it is)."""
-    positive = ('predict_rate_hz', 'stale_timeout_s', 'max_gap_s', 'max_bodies',
-                'num_threads', 'qos_depth')
-    if name in positive and not value > 0:
-        return f'{name} must be > 0, got {value}'
-    if name == 'input_type' and value not in INPUT_TYPES:
-        return f'input_type must be one of {INPUT_TYPES}, got {value!r}'
-    if name in ('input_qos', 'output_qos') and value not in QOS_CHOICES:
-        return f'{name} must be one of {QOS_CHOICES}, got {value!r}'
-    if name == 'warmup' and value not in ('pad', 'wait'):
-        return f"warmup must be 'pad' or 'wait', got {value!r}"
-    if name == 'uncertainty_samples' and (value < 0 or value == 1):
-        return 'uncertainty_samples must be 0 (off) or >= 2'
-    if name == 'markers_rate_hz' and value < 0:
-        return 'markers_rate_hz must be >= 0'
-    if name == 'marker_horizons_ms' and (len(value) == 0 or min(value) <= 0):
-        return 'marker_horizons_ms must be a non-empty list of positive horizons'
-    if name == 'joint_mapping':
-        try:
-            trackers.mapping_for(_names_of(value))
-        except ValueError as e:
-            return str(e)
-    if name == 'input_topic' and not value:
-        return 'input_topic must not be empty'
-    return ''
+def _type_name(msg_type) -> str:
+    """Return a message class's graph name, e.g. 'motionte_ros/msg/Skeleton'."""
+    return f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
 
 
 def _qos(choice: str, depth: int) -> QoSProfile:
@@ -153,17 +114,65 @@ def _qos(choice: str, depth: int) -> QoSProfile:
     return QoSProfile(depth=depth, reliability=reliability)
 
 
-class PredictorNode(Node):
+class PredictorNode(LifecycleNode):
     """Forecast every tracked body's motion with a temporal encoder."""
 
     def __init__(self, **kwargs):
-        """Declare parameters, load the model and wire topics; raise if the model is unusable."""
+        """Declare parameters and the diagnostics; with autostart, configure and activate."""
         super().__init__('motion_predictor', **kwargs)
+        self.checkpoint = None
+        self.predictor = None
+        self._params = None
+        self._input_sub = None
+        self._predict_timer = None
+        self._error = ''  # why the last transition failed, until one succeeds
+        self._refusal = ''  # the on-set callback's last reason, for a start-up error
+        self._startup_refusals: Dict[str, str] = {}  # name -> why its start-up value was refused
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, description, dynamic) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=not dynamic))
+        for name, spec in PARAMETERS.items():
+            self._refusal = ''
+            try:
+                self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+            except InvalidParameterValueException as e:  # its text repeats the whole value
+                # The node stays up with the default; configure fails with the reason
+                # until the parameter is set to an acceptable value.
+                refusal = self._refusal or self._override_refusal(name) or str(e)[:300]
+                self._parameter_overrides.pop(name, None)
+                self.declare_parameter(name, spec.default, parameter_descriptor(spec))
+                # After the default's declaration, whose on-set call clears a refusal.
+                self._startup_refusals[name] = refusal
+        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.get_parameter('autostart').value:
+            self.trigger_configure()
+            if self.lifecycle_state() == 'inactive':
+                self.trigger_activate()
+
+    def lifecycle_state(self) -> str:
+        """Return the label of the current lifecycle state ('unconfigured', 'active', ...)."""
+        return self._state_machine.current_state[1]
+
+    # --------------------------------------------------------- lifecycle
+
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Validate the parameters and load the model; FAILURE (unconfigured) if unusable."""
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        try:
+            for name, value in p.items():
+                reason = self._startup_refusals.get(name) or validate_parameter(name, value)
+                if reason:
+                    raise ValueError(reason)
+            self._configure(p)
+        except (checkpoint.CheckpointError, ValueError) as e:
+            return self._failed('configure', e)
+        except Exception as e:  # noqa: B902 - a bug: logged, rclpy makes it ERROR -> on_error
+            self._failed('configure', e)
+            raise
+        self._error = ''
+        return TransitionCallbackReturn.SUCCESS
+
+    def _configure(self, p: dict):
+        """Load the model and make the predictor and the publishers from parameters `p`."""
         cpu.use_cpu(int(p['num_threads']))
         path = Path(p['model_path']) if p['model_path'] else default_model_path()
         self.checkpoint = checkpoint.load(path)
@@ -171,38 +180,39 @@ class PredictorNode(Node):
         if p['classify'] and self.checkpoint.classifier is None:
             self.get_logger().warning(f'{path} has no action classifier: ~/action is off')
             p['classify'] = False
+        self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
+                            else ())
         self.predictor = Predictor(self.checkpoint, PredictorConfig(
             max_bodies=p['max_bodies'], stale_timeout_s=p['stale_timeout_s'],
             max_gap_s=p['max_gap_s'], warmup=p['warmup'],
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
             classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
-            joint_mapping=_mapping_spec(p['joint_mapping'])))
+            joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
-        self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
-                            else ())
+        self._transforms = self._transform_source(p)
+        self._up_axis = UpAxisMonitor()
+        self._health = diagnostics.PredictorHealth(_health_config(p), time.monotonic())
         out_qos = _qos(p['output_qos'], p['qos_depth'])
-        self._forecast_pub = self.create_publisher(MotionForecast, '~/forecast', out_qos)
-        self._features_pub = self.create_publisher(MotionFeatures, '~/features', out_qos)
-        self._action_pub = self.create_publisher(ActionEstimate, '~/action', out_qos)
-        self._markers_pub = self.create_publisher(MarkerArray, '~/markers', out_qos)
-        self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._forecast_pub = self.create_lifecycle_publisher(MotionForecast, '~/forecast',
+                                                             out_qos)
+        self._features_pub = self.create_lifecycle_publisher(MotionFeatures, '~/features',
+                                                             out_qos)
+        self._action_pub = self.create_lifecycle_publisher(ActionEstimate, '~/action', out_qos)
+        self._markers_pub = self.create_lifecycle_publisher(MarkerArray, '~/markers', out_qos)
         # Skeleton input arrives serialized and is read straight into arrays
         # (conv.skeleton_from_serialized: about 6 us, against 50-85 us through
         # rclpy's message objects); the other types are deserialized by rclpy.
         self._raw_input = p['input_type'] == 'skeleton'
-        msg_type, self._to_frames = {
-            'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(data),)),
+        self._msg_type, self._to_frames = {
+            'skeleton': (Skeleton, lambda data: (conv.skeleton_from_serialized(
+                data, self.predictor.config.max_joints),)),
             'kinect_markers': (MarkerArray, lambda msg: conv.kinect_markers_to_frames(
                 msg, trackers.TRACKER_JOINT_NAMES['azure_kinect'])),
             'pose_array': (PoseArray, lambda msg: (conv.pose_array_to_frame(
                 msg, self._pose_names, p['pose_array_body_id']),)),
         }[p['input_type']]
-        self._input_sub = self.create_subscription(msg_type, p['input_topic'], self._on_input,
-                                                   _qos(p['input_qos'], p['qos_depth']),
-                                                   raw=self._raw_input)
-        self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self._input_type_name = _type_name(self._msg_type)
         self._arrival_ns: Dict[str, int] = {}     # body -> monotonic arrival of its newest frame
         self._marker_ns: Dict[str, int] = {}      # body -> monotonic time of its last markers
         self._markers_of: Dict[str, Tuple[str, int]] = {}  # body -> (frame_id, marker count)
@@ -212,6 +222,7 @@ class PredictorNode(Node):
         self._warned_ns: Dict[str, int] = {}
         self._warn_counts: Dict[str, int] = {}
         self._node_drops: Counter = Counter()  # messages dropped before the predictor
+        self._input_publishers = 0  # publishers of input_topic at the last /diagnostics
         released_mb = cpu.release_gpu_library_pages() if p['release_gpu_libraries'] else 0.0
         self.get_logger().info(
             f'{self.checkpoint.model_name} from {path}: {p["input_type"]} on '
@@ -220,8 +231,79 @@ class PredictorNode(Node):
             f'resident memory {process_memory_mb()["rss_mb"]:.0f} MB ({released_mb:.0f} MB of GPU '
             'libraries paged out)')
 
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Subscribe to the input and start the timer: inference runs from now on."""
+        p = self._params
+        self._input_sub = self.create_subscription(self._msg_type, p['input_topic'],
+                                                   self._on_input,
+                                                   _qos(p['input_qos'], p['qos_depth']),
+                                                   raw=self._raw_input)
+        self._predict_timer = self.create_timer(1.0 / p['predict_rate_hz'], self._on_timer)
+        self._health.activated(time.monotonic())
+        self.get_logger().info(f'active: forecasting {p["input_topic"]}')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Unsubscribe and stop the timer: no input is taken and nothing is inferred."""
+        self._stop_inference()
+        self.get_logger().info('inactive: input unsubscribed, no inference')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Free the model and the publishers; parameters can be changed again."""
+        self._release()
+        self.get_logger().info('unconfigured: model freed')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """Release everything and end the process shortly after (status 0)."""
+        self._release()
+        self.get_logger().info('finalized: exiting')
+        self.create_timer(EXIT_DELAY_S, lambda: self.context.try_shutdown())
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state) -> TransitionCallbackReturn:
+        """After an unexpected error in a transition: release everything, go unconfigured."""
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _failed(self, transition: str, error: BaseException) -> TransitionCallbackReturn:
+        """Log why `transition` failed and keep it for /diagnostics; return FAILURE."""
+        self._release()
+        self._error = f'{transition} failed: {error}'
+        self.get_logger().error(f'{self._error}; the node stays unconfigured (fix the '
+                                'parameter, then configure again)')
+        self._publish_diagnostics()
+        return TransitionCallbackReturn.FAILURE
+
+    def _stop_inference(self):
+        if self._input_sub is not None:
+            self.destroy_subscription(self._input_sub)
+            self._input_sub = None
+        if self._predict_timer is not None:
+            self.destroy_timer(self._predict_timer)
+            self._predict_timer = None
+
+    def _release(self):
+        """Stop inference, destroy the output publishers and drop the model (idempotent)."""
+        self._stop_inference()
+        for name in ('_forecast_pub', '_features_pub', '_action_pub', '_markers_pub'):
+            pub = getattr(self, name, None)
+            if pub is not None:
+                self.destroy_lifecycle_publisher(pub)
+                setattr(self, name, None)
+        self.checkpoint = None
+        self.predictor = None
+        self._params = None
+        self._transforms = None  # a tf2 listener stops with it
+
+    def destroy_node(self):
+        """Release the model and the node's entities."""
+        self._release()
+        super().destroy_node()
+
     def _pose_array_names(self, p):
-        spec = _names_of(p['pose_array_joint_order'] or p['joint_mapping'])
+        spec = names_of(p['pose_array_joint_order'] or p['joint_mapping'])
         if isinstance(spec, str):
             if spec not in trackers.TRACKER_JOINT_NAMES:
                 raise ValueError(f'pose_array_joint_order: unknown preset {spec!r}')
@@ -231,12 +313,25 @@ class PredictorNode(Node):
                              'pose_array_joint_order (the joint name of each pose)')
         return tuple(spec)
 
+    def _override_refusal(self, name: str) -> str:
+        """Return why the start-up value of `name` was refused by its descriptor's range."""
+        override = self._parameter_overrides.get(name)  # rclpy's: command line and files
+        return '' if override is None else validate_parameter(name, override.value)
+
     def _on_set_parameters(self, params) -> SetParametersResult:
         for param in params:
+            if (param.name in PARAMETERS and not PARAMETERS[param.name].dynamic
+                    and self._params is not None):
+                return SetParametersResult(successful=False, reason=(
+                    f'{param.name} can be set only while the node is unconfigured '
+                    '(deactivate and cleanup first, then configure again)'))
             reason = validate_parameter(param.name, param.value)
             if reason:
+                self._refusal = reason
                 return SetParametersResult(successful=False, reason=reason)
-        if hasattr(self, '_params'):
+        for param in params:
+            self._startup_refusals.pop(param.name, None)  # an acceptable value replaces it
+        if self._params is not None:
             self._params.update({param.name: param.value for param in params})
         return SetParametersResult(successful=True)
 
@@ -252,7 +347,8 @@ class PredictorNode(Node):
         features and actions of all of them follow the last forecast (markers:
         the timer).
         """
-        self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
+        if self._input_sub is not None:  # a message taken just before deactivate
+            self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
 
     def _handle_input(self, msgs: list):
         """Forecast the bodies of `msgs` and of what queues up meanwhile; then side outputs."""
@@ -260,6 +356,7 @@ class PredictorNode(Node):
         taken = len(msgs)
         while msgs:
             arrival_ns = time.perf_counter_ns()
+            self._health.input_message(time.monotonic())
             touched = []
             for queued in msgs:
                 for frame in self._frames_of(queued):
@@ -295,20 +392,102 @@ class PredictorNode(Node):
         return msgs
 
     def _ingest(self, frame: conv.SkeletonFrame, arrival_ns: int) -> bool:
+        frame = self._to_fixed_frame(frame)
+        if frame is None:
+            return False
+        evicted = self.predictor.counts['evicted']
         verdict = self.predictor.add_frame(
             frame.body_id, frame.stamp_ns, frame.frame_id, frame.joint_names,
             frame.positions_m, frame.confidence, now_ns=self._now_ns())
+        if self.predictor.counts['evicted'] != evicted:
+            self._warn('evicted', frame.body_id)
         if verdict != ACCEPTED:
             self._warn(verdict, frame.body_id)
             if verdict not in RESET_REASONS:
                 return False
         self._arrival_ns[frame.body_id] = arrival_ns
+        self._health.frame_accepted(frame.body_id, time.monotonic())
         return True
+
+    # ------------------------------------------------------------- frames
+
+    def _transform_source(self, p: dict):
+        """Return the source of transforms into fixed_frame (None: no fixed_frame)."""
+        if not p['fixed_frame']:
+            return None
+        if not p['static_transform_child']:
+            from motionte_ros.ros.tf2_source import Tf2Source
+            return Tf2Source(self, p['transform_timeout_s'])
+        parent = p['static_transform_parent'] or p['fixed_frame']
+        if parent != p['fixed_frame']:
+            raise ValueError(f'static_transform_parent {parent!r} must be empty or equal '
+                             f'fixed_frame {p["fixed_frame"]!r}')
+        try:
+            return StaticTransform(RigidTransform.from_xyzw(
+                parent, p['static_transform_child'], p['static_transform_translation_m'],
+                p['static_transform_rotation_xyzw']))
+        except ValueError as e:
+            raise ValueError(f'static_transform_*: {e}') from None
+
+    def _to_fixed_frame(self, frame: conv.SkeletonFrame):
+        """Return `frame` in fixed_frame at its stamp; None (a counted drop) if impossible."""
+        fixed = self._params['fixed_frame']
+        if not fixed or frame.frame_id == fixed:
+            return frame
+        transform = self._transforms.lookup(fixed, frame.frame_id, frame.stamp_ns)
+        if transform is None:
+            self._node_drops['no_transform'] += 1
+            self._warn('no_transform', frame.body_id, detail=(
+                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
+                f'its stamp; {self._frame_hint()}'))
+            return None
+        return dataclasses.replace(frame, frame_id=fixed,
+                                   positions_m=transform.apply(frame.positions_m))
+
+    def _frame_hint(self) -> str:
+        """Return what to set when input is in the wrong frame."""
+        p = self._params
+        if not p['fixed_frame']:
+            return ('set fixed_frame to a Z-up frame (and static_transform_* for a fixed '
+                    'camera, else tf2 provides the transform)')
+        if p['static_transform_child']:
+            return ('check static_transform_child and static_transform_rotation_xyzw (the '
+                    'camera orientation in fixed_frame)')
+        return f'check that fixed_frame {p["fixed_frame"]!r} is Z up and the tf tree'
+
+    def _check_input_type(self):
+        """Return (publishers of another type on the input topic, publishers of ours)."""
+        publishers = [(info.node_name, info.topic_type) for info in
+                      self.get_publishers_info_by_topic(self._input_sub.topic_name)]
+        foreign = diagnostics.foreign_publishers(self._input_type_name, publishers)
+        if foreign:
+            names = ', '.join(f'{node} ({kind})' for node, kind in foreign[:4])
+            self._warn('wrong_input_type', '', detail=(
+                f'{self._input_sub.topic_name} has publishers of another type than '
+                f'{self._input_type_name}: {names}; set input_type or input_topic'))
+        return foreign, len(publishers) - len(foreign)
+
+    def _hint(self, reason: str) -> str:
+        """Return what a warning about `reason` adds: the limit hit, the parameter to change."""
+        cfg = self.predictor.config
+        return {
+            'evicted': f'max_bodies ({cfg.max_bodies}) reached: the least recently seen body '
+                       'without a track record was replaced',
+            'too_many_bodies': f'max_bodies ({cfg.max_bodies}) reached and no body may be '
+                               'replaced yet: a new body needs two frames, and at most '
+                               f'{cfg.max_new_bodies_hz:g} a second replace a tracked one',
+            'too_many_joints': f'more than {cfg.max_joints} joints',
+            'joint_name_too_long': f'a joint name longer than {cfg.max_joint_name_length} '
+                                   'characters',
+            'bad_frame_id': f'frame_id longer than {cfg.max_frame_id_length} characters',
+            'bad_body_id': f'body_id longer than {cfg.max_body_id_length} characters',
+        }.get(reason, '')
 
     def _warn(self, reason: str, body_id: str, detail: str = ''):
         now = time.monotonic_ns()
         self._warn_counts[reason] = self._warn_counts.get(reason, 0) + 1
         if now - self._warned_ns.get(reason, -10 ** 18) > WARN_PERIOD_S * 1e9:
+            detail = detail or self._hint(reason)
             what = f'input frame of body {body_id[:64]!r}' if body_id else 'input message'
             self.get_logger().warning(
                 f'{what}: {reason}{" (" + detail[:200] + ")" if detail else ""} '
@@ -322,6 +501,8 @@ class PredictorNode(Node):
     # ------------------------------------------------------------- output
 
     def _on_timer(self):
+        if self._input_sub is None:  # deactivated while this tick was due
+            return
         if not self._params['infer_on_input']:
             outputs = self.predictor.step(self._now_ns())
             self._publish_forecasts(outputs)
@@ -337,9 +518,22 @@ class PredictorNode(Node):
                     self._handle_input(queued)
                 self._publish_markers(out)
         for body_id in self.predictor.forget_stale(self._now_ns()):
+            self._health.forget(body_id)
+            self._up_axis.forget(body_id)
             self._arrival_ns.pop(body_id, None)
             self._marker_ns.pop(body_id, None)
             self._delete_markers(body_id, self._now_ns())
+        self._log_stale(self.predictor.last_stale)
+
+    def _log_stale(self, stale: tuple):
+        """Log each body that went stale, once (its publisher stopped or lost it)."""
+        timeout_s = self.predictor.config.stale_timeout_s
+        for body_id in stale[:MAX_STALE_LOGGED]:
+            self.get_logger().info(f'body {body_id[:64]!r}: no frame for {timeout_s:g} s '
+                                   '(stale_timeout_s), forgotten; its publisher stopped '
+                                   'or lost it')
+        if len(stale) > MAX_STALE_LOGGED:
+            self.get_logger().info(f'and {len(stale) - MAX_STALE_LOGGED} more bodies stale')
 
     def _publish_forecasts(self, outputs):
         """Publish the forecasts: the latency-critical output, before anything else."""
@@ -347,7 +541,9 @@ class PredictorNode(Node):
             return
         self._inference_ms.append(self.predictor.last_inference_s * 1e3)
         names = skeleton.JOINT_NAMES
+        now_s, clock_s = time.monotonic(), self._now_ns() / 1e9
         for out in outputs:
+            self._health.forecast_published(out.body_id, now_s, out.stamp_ns / 1e9, clock_s)
             self._forecast_pub.publish(conv.forecast_to_msg(conv.ForecastData(
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
@@ -360,6 +556,7 @@ class PredictorNode(Node):
     def _publish_side_outputs(self, outputs):
         """Publish features and actions; leave markers to the timer (not latency-critical)."""
         for out in outputs:
+            self._up_axis.update(out.body_id, out.stamp_ns, out.observed_m)
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
@@ -392,15 +589,31 @@ class PredictorNode(Node):
                                                                previous[1]))
 
     def _publish_diagnostics(self):
+        state = self.lifecycle_state()
+        if self.predictor is None:
+            level = 'ERROR' if self._error else 'OK'
+            status = conv.diagnostic_status(
+                f'{self.get_name()}: predictor', level, self._error or state,
+                {'lifecycle_state': state})
+            self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
+            return
         counts = self.predictor.counters()
         counts.update({'drop/' + k: v for k, v in self._node_drops.items()})
         memory = process_memory_mb()
         drops = {k: v for k, v in counts.items() if k.startswith('drop/')}
         resets = {k: v for k, v in counts.items() if k.startswith('reset_')}
+        foreign, matching = self._check_input_type() if self._input_sub else ((), 0)
+        publishers = len(foreign) + matching
+        if publishers < self._input_publishers:  # (rclpy's Node has its own _publishers)
+            topic = self.resolve_topic_name(self._params['input_topic'])
+            self.get_logger().info(f'{topic}: {publishers} publishers '
+                                   f'(was {self._input_publishers})')
+        self._input_publishers = publishers
 
         def percentile(values, q) -> str:
             return f'{np.percentile(values, q):.3f}' if values else 'nan'
         values = {
+            'lifecycle_state': state,
             'bodies_tracked': len(self.predictor.body_ids()),
             'frames_accepted': counts.get('accepted', 0),
             'forecasts': counts.get('forecasts', 0),
@@ -411,22 +624,37 @@ class PredictorNode(Node):
             'input_to_publish_ms_p99': percentile(self._latency_ms, 99),
             'bodies_evicted': counts.get('evicted', 0),
             'bodies_stale': counts.get('stale', 0),
+            'input_publishers': publishers,
+            'name_cache_kb': f'{self.predictor.name_cache_bytes() / 1024:.0f}',
             'rss_mb': f'{memory["rss_mb"]:.0f}',
             'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
             **drops, **resets,
         }
-        level = 'WARN' if drops else 'OK'
-        message = (f'{sum(drops.values())} frames dropped' if drops
-                   else f'{values["bodies_tracked"]} bodies tracked')
-        status = conv.diagnostic_status(f'{self.get_name()}: predictor', level, message,
-                                        values)
-        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
+        up_axis = self._up_axis.flagged()
+        for body_id, (angle_deg, off_s) in up_axis.items():
+            self._warn('up_axis', body_id, detail=(
+                f'up (pelvis -> neck) is {angle_deg:.0f} deg from +Z of '
+                f'{self._params["fixed_frame"] or "its frame"} for {off_s:.1f} s: the model '
+                f'needs Z-up input; {self._frame_hint()}'))
+        statuses = self._health.statuses(time.monotonic(), counts, up_axis, foreign, matching,
+                                         self._frame_hint(), active=state == 'active')
+        main = statuses.pop('predictor')
+        values.update(main.values)
+        message = main.message or f'{values["bodies_tracked"]} bodies tracked'
+        if state != 'active':
+            message = f'{state}: {message}'
+        name = self.get_name()
+        status = conv.diagnostic_status(f'{name}: predictor', main.level_name, message, values)
+        others = [conv.diagnostic_status(f'{name}: {key}', s.level_name, s.message, s.values)
+                  for key, s in statuses.items()]
+        self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status] + others))
 
 
 def main(args=None) -> int:
-    """Run the predictor node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start."""
+    """Run the predictor node until SIGINT, SIGTERM or its shutdown transition (exit 0)."""
     return run_node(PredictorNode, 'motion_predictor',
-                    (checkpoint.CheckpointError, ValueError, ParameterException), args)
+                    (checkpoint.CheckpointError, ValueError, ParameterException), args,
+                    executor_name='events')  # lower latency: docs/predictor.md, Executor
 
 
 if __name__ == '__main__':

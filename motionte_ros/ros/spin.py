@@ -15,19 +15,56 @@
 
 """The one `main` of every node: spin until SIGINT or SIGTERM, report start-up errors."""
 
+import os
 import signal
 import sys
 from typing import Callable, Optional, Tuple, Type
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 
+EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/predictor.md
+EXECUTORS = ('single', 'events')
+
+
+def make_executor(context=None, default: str = 'single') -> Executor:
+    """
+    Return the executor named by $MOTIONTE_EXECUTOR, else `default`: `single` or `events`.
+
+    `events` is rclpy.experimental.EventsExecutor, the predictor's default
+    (lower latency, measured: bench/bench_latency.py --executors single,events,
+    docs/predictor.md); `single` is rclpy's SingleThreadedExecutor.
+    """
+    choice = os.environ.get(EXECUTOR_ENV, '') or default
+    if choice == 'single':
+        return SingleThreadedExecutor(context=context)
+    if choice == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    raise ValueError(f'{EXECUTOR_ENV}={choice!r} is not one of {EXECUTORS}')
+
+
+def spin(executor: Executor):
+    """
+    Spin `executor` until its context shuts down.
+
+    The EventsExecutor's spin() blocks in C++, where the Python SIGTERM
+    handler never gets to run, so it is spun in slices of 0.1 s.
+    """
+    if isinstance(executor, SingleThreadedExecutor):
+        executor.spin()
+        return
+    while executor.context.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
 def run_node(make_node: Callable[[], Node], name: str,
              startup_errors: Tuple[Type[BaseException], ...] = (ValueError,),
-             args=None, on_exit: Optional[Callable[[Node], None]] = None) -> int:
+             args=None, on_exit: Optional[Callable[[Node], None]] = None,
+             executor_name: str = 'single') -> int:
     """
     Create a node and spin it; return 0 after SIGINT or SIGTERM, 1 if it cannot start.
 
@@ -38,14 +75,18 @@ def run_node(make_node: Callable[[], Node], name: str,
     that is publishing; that is a clean stop too.  `startup_errors` raised
     while the node is being made are printed as one line naming the node;
     anything else is a bug and propagates.  `on_exit` runs before the node is
-    destroyed (e.g. to write a report).
+    destroyed (e.g. to write a report).  `executor_name`: make_executor's
+    default ($MOTIONTE_EXECUTOR overrides it).
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node: Optional[Node] = None
+    executor: Optional[Executor] = None
     try:
+        executor = make_executor(default=executor_name)
         node = make_node()
-        rclpy.spin(node)
+        executor.add_node(node)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as e:  # noqa: B902 (sorted below: clean stop, start-up error or bug)
@@ -56,6 +97,8 @@ def run_node(make_node: Callable[[], Node], name: str,
         print(f'[{name}] cannot start: {e}', file=sys.stderr, flush=True)
         return 1
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             if on_exit is not None:
                 on_exit(node)
