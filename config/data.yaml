@@ -9,11 +9,13 @@ input_frames: 100      # Δt = 100 frames (1.67 s) in ...
 output_frames: 100     # ... and out
 stride_frames: 10      # frames between consecutive window starts
 formats: [amc, bvh]    # 19 trials exist in both: the longer copy is kept, ties go to AMC
-# No subject is in two splits.  Test: walking + dancing (05), running (09, too
-# short for a window), jumping (131): 21% of the frames.  Val: walking and
-# running (35): 13%.  All other subjects (02 03 06 07 08 49 135) train.
-val_subjects: ['35']
-test_subjects: ['05', '09', '131']
+# No subject is in two splits (docs/data.md).  Test: walking + dancing (05), running
+# (09, too short for a window), jumping (131), and 02's walks, jump and everyday
+# 'other' trials (punch, bend and scoop, swordplay, wash self): 22% of the frames.
+# Val: varied motion, 01's playground (climb, hang, sit, jump down) and 35's walks
+# and runs: 47%.  All other subjects (03 06 07 08 49 135) train.
+val_subjects: ['01', '35']
+test_subjects: ['02', '05', '09', '131']
 # A window pair needs input_frames + output_frames frames (3.3 s): most CMU walks
 # and every run are shorter.  drop: leave them out (training default);
 # shorter_output: keep those with >= input_frames + min_output_frames frames,

@@ -183,10 +183,19 @@ def test_default_splits_on_the_shared_data(tmp_path):
     test_actions = {r.action for r in ds.recordings if r.split == 'test'}
     test_actions |= {d['action'] for d in ds.meta['dropped'] if d['split'] == 'test'}
     assert {'walking', 'running', 'jumping', 'dancing'} <= test_actions
+    # The everyday evaluation set's unseen 'other' trials (02: punch, scoop, swords, wash).
+    test_other = {r.name for r in ds.recordings if r.split == 'test' and r.action == 'other'}
+    assert len(test_other) >= 5, test_other
+    # Validation holds varied motion (01's playground and 35's walks), not one action.
+    val_windows = ds.windows('val')
+    assert len(set(val_windows.labels.tolist())) >= 3
+    assert {r.subject for r in ds.recordings if r.split == 'val'} == {'01', '35'}
     frames = {s: sum(r.num_frames for r in ds.recordings if r.split == s)
               + sum(d['frames'] for d in ds.meta['dropped'] if d['split'] == s)
               for s in ('train', 'val', 'test')}
-    assert 0.15 <= frames['test'] / sum(frames.values()) <= 0.25
+    total = sum(frames.values())
+    assert 0.15 <= frames['test'] / total <= 0.25  # 15,293 of 70,471 frames (21.7 %)
+    assert frames['train'] / total >= 0.25         # 22,138 frames (31.4 %)
     train = ds.windows('train')
     assert train.inputs.shape[1:] == (100, 24, 3) and train.targets.shape[1:] == (100, 24, 3)
     assert len(train) > 1000

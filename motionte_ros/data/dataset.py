@@ -64,15 +64,19 @@ class DataConfig:
     stride_frames: int = 10
     # Source formats, in order of preference when a trial exists in several.
     formats: Tuple[str, ...] = ('amc', 'bvh')
-    # Subjects held out (a subject is never in two splits).  Test {05, 09, 131}:
+    # Subjects held out (a subject is never in two splits).  Test {02, 05, 09, 131}:
     # walking and 17 dance trials (05), running (09, one 71-frame trial at 60 Hz,
-    # too short for any window), jumping (131 hop); 21% of the raw frames, 24% of
-    # those in trials long enough for a window pair.  Only subject 49 has a
-    # running trial that fits a window (49_04, with short_trials='shorter_output'),
-    # but it alone is 26% of the frames and holds every cartwheel, so it trains.
-    # Val {35}: 23 walks (17 fit a window pair) and 10 runs (none fit), 13%.
-    val_subjects: Tuple[str, ...] = ('35',)
-    test_subjects: Tuple[str, ...] = ('05', '09', '131')
+    # too short for any window), jumping (131 hop), and subject 02's walks, run,
+    # jump and its everyday 'other' trials (punch, bend over and scoop, swordplay,
+    # wash self; the core of evaluate's 'everyday' set): 22% of the raw frames.
+    # Val {01, 35}: varied motion, not one subject's walking: 01's 14 playground
+    # trials (climb, hang, sit, dangle, swing, jump down) and 35's 23 walks and 10
+    # runs (none of the runs fits a window pair): 47% of the frames.  The other
+    # subjects (03 06 07 08 49 135: walks, the training dances and cartwheels of
+    # 49, jumps, balance, karate) train, 31%.  Only subject 49 has a running
+    # trial that fits a window (49_04, with short_trials='shorter_output').
+    val_subjects: Tuple[str, ...] = ('01', '35')
+    test_subjects: Tuple[str, ...] = ('02', '05', '09', '131')
     # Trials shorter than input_frames + output_frames (3.3 s at 60 Hz: most CMU
     # walks and every run here): 'drop' them; keep those at least input_frames
     # + min_output_frames long ('shorter_output', for evaluation with
