@@ -23,6 +23,12 @@ averaged over actions (each action weighs the same).  The zero-velocity and
 constant-velocity baselines are always scored beside the models.  A model
 that observes fewer frames than the windows hold sees their last frames
 (`LastFrames`), so every model is scored on the same predicted frames.
+
+`--set everyday` scores the slow, everyday proxy instead (`everyday_windows`):
+the split's `other` trials (for the test split subject 02's punch, bend and
+scoop, swordplay and wash self, never trained on) and every trial of the
+split slowed down `slow_factors` times by resampling (preprocess.resample),
+one group each, averaged over the groups.
 """
 
 import argparse
@@ -46,6 +52,10 @@ class EvalConfig:
 
     data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
     split: str = 'test'                  # the subject-disjoint split scored
+    # 'test': the split's windows by action; 'everyday': its `other` trials and its
+    # trials slowed down by each of slow_factors, one group each (everyday_windows).
+    eval_set: str = 'test'
+    slow_factors: Tuple[float, ...] = (1.5, 2.0, 3.0)
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
     windows_per_action: int = 500        # at most this many seeded windows per action (0: all)
     seed: int = 0                        # seeds the choice of windows
@@ -71,12 +81,21 @@ def select_windows(labels: np.ndarray, windows_per_action: int, seed: int) -> np
     return np.sort(np.concatenate(chosen)) if chosen else np.zeros(0, dtype=np.int64)
 
 
+EVAL_SETS = ('test', 'everyday')
+
+
 @torch.no_grad()
 def score(models: Dict[str, torch.nn.Module], windows, indices: np.ndarray, fps: float,
           horizons_ms: Sequence[float] = metrics.HORIZONS_MS,
-          batch_size: int = 500) -> Dict[str, Dict[str, Any]]:
-    """Return per model: MPJPE by horizon per action, their average and per-frame curve."""
+          batch_size: int = 500, group_names: Optional[Sequence[str]] = None
+          ) -> Dict[str, Dict[str, Any]]:
+    """
+    Return per model: MPJPE by horizon per action, their average and per-frame curve.
+
+    `group_names[k]` names label k instead of its action (the everyday set's groups).
+    """
     labels = np.asarray(windows.labels)[indices]
+    action_name = _namer(group_names)
     actions = sorted({action_name(int(k)) for k in labels})
     preds = {name: [] for name in models}
     targets = []
@@ -103,12 +122,73 @@ def score(models: Dict[str, torch.nn.Module], windows, indices: np.ndarray, fps:
     return out
 
 
+def _namer(group_names: Optional[Sequence[str]]):
+    if group_names is None:
+        return action_name
+    return lambda label: group_names[label]
+
+
 def load_test_windows(config: EvalConfig, progress: bool = False):
     """Return the test WindowSet and its fps from the dataset the config describes."""
     from motionte_ros.data.dataset import build_dataset, DataConfig
     data_config = from_dict(DataConfig, config.data, where='data')
     ds = build_dataset(data_config, progress=progress)
     return ds.windows(config.split), float(data_config.fps), ds.fingerprint
+
+
+def slowed_name(factor: float) -> str:
+    """Return the everyday group name of a slow-down factor, e.g. 'slowed 1.5x'."""
+    return f'slowed {factor:g}x'
+
+
+def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
+    """
+    Return the everyday proxy of one split: (WindowSet, group names).
+
+    Group 0, 'other': the split's trials labelled `other` (everyday motion
+    that fits no class), as recorded.  Then one group per factor f: every
+    trial of the split slowed down f times, resampled from fps to f * fps
+    with preprocess.resample (the package's one resampling) and read at fps.
+    Windows, strides and frame rate are the dataset's.
+    """
+    from motionte_ros.data import preprocess
+    from motionte_ros.data.windows import make_window_set
+    cfg = dataset.config
+    recs = [r for r in dataset.recordings if r.split == split]
+    if any(f <= 1.0 for f in slow_factors):
+        raise ValueError(f'slow_factors must be > 1, got {tuple(slow_factors)}')
+    names = [OTHER] + [slowed_name(f) for f in slow_factors]
+    parts, groups = [], []
+    for r in recs:
+        if r.action == OTHER:
+            parts.append(np.asarray(r.positions_m, dtype=np.float32))
+            groups.append(0)
+    for g, factor in enumerate(slow_factors, start=1):
+        for r in recs:
+            parts.append(preprocess.resample(np.asarray(r.positions_m, dtype=np.float32),
+                                             cfg.fps, cfg.fps * factor).astype(np.float32))
+            groups.append(g)
+    if not parts:
+        raise ValueError(f'the {split} split holds no recordings for the everyday set')
+    lengths = np.array([len(p) for p in parts], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    windows = make_window_set(np.concatenate(parts), offsets, lengths, groups,
+                              range(len(parts)), cfg.input_frames, cfg.output_frames,
+                              cfg.stride_frames)
+    return windows, names
+
+
+def load_eval_windows(config: EvalConfig, progress: bool = False):
+    """Return (WindowSet, fps, data fingerprint, group names or None) of config.eval_set."""
+    if config.eval_set not in EVAL_SETS:
+        raise ValueError(f'eval_set must be one of {EVAL_SETS}, got {config.eval_set!r}')
+    if config.eval_set == 'test':
+        return (*load_test_windows(config, progress), None)
+    from motionte_ros.data.dataset import build_dataset, DataConfig
+    data_config = from_dict(DataConfig, config.data, where='data')
+    ds = build_dataset(data_config, progress=progress)
+    windows, names = everyday_windows(ds, config.split, config.slow_factors)
+    return windows, float(data_config.fps), ds.fingerprint, names
 
 
 class LastFrames(torch.nn.Module):
@@ -139,9 +219,9 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
     """Score checkpoints and the baselines on seeded test windows; return the results."""
     cpu.use_cpu(config.num_threads)
     loaded = [checkpoint.load(p) for p in checkpoint_paths]
-    fingerprint = ''
+    fingerprint, group_names = '', None
     if windows is None:
-        windows, fps, fingerprint = load_test_windows(config, progress)
+        windows, fps, fingerprint, group_names = load_eval_windows(config, progress)
     assert fps is not None, 'pass the fps of the windows'
     input_frames, output_frames = windows.input_frames, windows.output_frames
     models: Dict[str, torch.nn.Module] = {}
@@ -158,8 +238,9 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
     checkpoint_labels = list(models)[len(registry.BASELINES):]  # in checkpoint order
     indices = select_windows(windows.labels, config.windows_per_action, config.seed)
     assert len(indices) > 0, 'no test windows to score'
-    results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size)
-    counts = Counter(action_name(int(k)) for k in np.asarray(windows.labels)[indices])
+    results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size,
+                    group_names)
+    counts = Counter(_namer(group_names)(int(k)) for k in np.asarray(windows.labels)[indices])
     return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint,
             'windows': int(len(indices)), 'windows_per_action': dict(sorted(counts.items())),
             'checkpoints': dict(zip(checkpoint_labels, (str(c.path) for c in loaded))),
@@ -184,7 +265,10 @@ def format_table(results: Dict[str, Any]) -> str:
     names = list(results['models'])
     width = max(len(n) for n in names) + 2
     head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
-    lines = [f"MPJPE (mm), average over actions, {results['windows']} windows at "
+    over = 'groups' if results['config'].get('eval_set') == 'everyday' else 'actions'
+    lines = [f"MPJPE (mm), {results['config'].get('eval_set', 'test')} set of the "
+             f"{results['config']['split']} split, average over {over}, "
+             f"{results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
     for name in names:
         avg = results['models'][name]['average']
@@ -206,11 +290,18 @@ def main(argv=None) -> int:
     parser.add_argument('--json', help='write the results to this JSON file')
     parser.add_argument('--png', help='write the error-against-horizon figure here')
     parser.add_argument('--windows-per-action', type=int, help='override the config')
+    parser.add_argument('--set', choices=EVAL_SETS, dest='eval_set',
+                        help="'test' (default): the split by action; 'everyday': its "
+                             "'other' trials and its trials slowed down")
+    parser.add_argument('--split', choices=('test', 'val'),
+                        help='split scored (default test; val to choose recipes)')
     args = parser.parse_args(argv)
     config = load_yaml(EvalConfig, args.config) if args.config else EvalConfig()
-    if args.windows_per_action is not None:
-        config = from_dict(EvalConfig, {**to_dict(config),
-                                        'windows_per_action': args.windows_per_action})
+    overrides = {k: v for k, v in (('windows_per_action', args.windows_per_action),
+                                   ('eval_set', args.eval_set), ('split', args.split))
+                 if v is not None}
+    if overrides:
+        config = from_dict(EvalConfig, {**to_dict(config), **overrides})
     try:
         results = run(args.checkpoint, config, progress=True)
     except (checkpoint.CheckpointError, ValueError, FileNotFoundError) as e:

@@ -77,6 +77,10 @@ class TrainConfig:
     loss_norm: str = 'squared'
     augment_yaw: bool = False            # rotate each training window about Z at random
     augment_mirror: bool = False         # mirror half the training windows left <-> right
+    # > 0: time-warp each training window to a random speed in [1 - a, 1 + a] (0.5: 0.5-1.5x)
+    augment_speed: float = 0.0
+    # Weight of output frame t in the loss proportional to t ** -p (mean 1); 0 = uniform.
+    loss_horizon_power: float = 0.0
     max_train_windows: int = 0           # > 0: a seeded subset of this many training windows
     max_val_windows: int = 2000          # seeded subset of validation windows scored per epoch
     time_budget_s: float = 0.0           # > 0: stop after the epoch that passes this time
@@ -123,18 +127,33 @@ def lr_at(config: TrainConfig, epoch: int) -> float:
     return low + 0.5 * (config.lr - low) * (1.0 + math.cos(math.pi * frac))
 
 
+def horizon_weights(frames: int, power: float) -> torch.Tensor:
+    """Return (frames,) loss weights proportional to t ** -power, t = 1..frames, mean 1."""
+    w = torch.arange(1, frames + 1, dtype=torch.float32) ** -float(power)
+    return w * (frames / w.sum())
+
+
 def prediction_loss(pred: torch.Tensor, target: torch.Tensor, last_input: torch.Tensor,
                     velocity_weight: float, reduction: str = 'sum',
-                    norm: str = 'squared') -> torch.Tensor:
-    """Return the position error of (B, T, J, 3) windows plus the weighted velocity error."""
+                    norm: str = 'squared', horizon_power: float = 0.0) -> torch.Tensor:
+    """
+    Return the position error of (B, T, J, 3) windows plus the weighted velocity error.
+
+    `horizon_power` p > 0 weighs output frame t by t ** -p (mean weight 1).
+    """
     assert reduction in ('sum', 'mean'), f"reduction must be 'sum' or 'mean', got {reduction}"
     assert norm in ('squared', 'euclidean'), f"norm must be 'squared' or 'euclidean', got {norm}"
+    weight = (horizon_weights(pred.shape[1], horizon_power).to(pred).view(1, -1, 1, 1)
+              if horizon_power else None)
 
     def error(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         if norm == 'squared':
-            return F.mse_loss(a, b)
+            if weight is None:
+                return F.mse_loss(a, b)
+            return (((a - b) ** 2) * weight).mean()
         # The norm's gradient is undefined at 0: keep it finite where a joint is exact.
-        return torch.sqrt(((a - b) ** 2).sum(-1) + 1e-12).mean()
+        dist = torch.sqrt(((a - b) ** 2).sum(-1, keepdim=True) + 1e-12)
+        return (dist if weight is None else dist * weight).mean()
 
     # 'sum': per window, 1/2 the squared norm of its error ('squared') or the sum of
     # its joints' distances ('euclidean'), averaged over windows.
@@ -195,9 +214,15 @@ class Split:
         """Return the number of selected windows."""
         return int(len(self.indices))
 
-    def gather(self, positions) -> Tuple[torch.Tensor, torch.Tensor]:
-        """Return inputs and targets (b, T, 24, 3) of the selected windows at `positions`."""
-        x, y = self.windows.gather(self.indices[np.asarray(positions)])
+    def gather(self, positions, speeds=None) -> Tuple[torch.Tensor, torch.Tensor]:
+        """
+        Return inputs and targets (b, T, 24, 3) of the selected windows at `positions`.
+
+        `speeds` (b,): play each window that many times as fast (time warping).
+        """
+        index = self.indices[np.asarray(positions)]
+        x, y = (self.windows.gather(index) if speeds is None
+                else self.windows.gather_time_warped(index, speeds))
         return torch.from_numpy(np.ascontiguousarray(x)), torch.from_numpy(
             np.ascontiguousarray(y))
 
@@ -332,6 +357,10 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
         f'batch size {config.batch_size} must divide among {world} ranks'
     torch.manual_seed(config.seed)
     train, val, fps, info = load_data(config, progress and rank == 0)
+    if config.augment_speed > 0 and not hasattr(train.windows, 'gather_time_warped'):
+        raise ValueError('augment_speed needs recorded windows (data:), not synthetic_windows')
+    if not 0.0 <= config.augment_speed < 1.0:
+        raise ValueError(f'augment_speed must lie in [0, 1), got {config.augment_speed}')
     val_batches = list(val.batches()) if rank == 0 else []  # gathered once, scored per epoch
     model = registry.build(config.model, {**config.model_config,
                                           'input_dropout': config.input_dropout_end})
@@ -371,11 +400,16 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
         for step in bar:
             idx = perm[step * config.batch_size:(step + 1) * config.batch_size]
             idx = idx[rank * per_rank:(rank + 1) * per_rank]
-            x, y = augment(*train.gather(idx.numpy()), config.augment_yaw,
+            speeds = None
+            if config.augment_speed > 0:  # seeded by the torch.manual_seed above
+                speeds = (1.0 + config.augment_speed * (
+                    2.0 * torch.rand(len(idx), dtype=torch.float64) - 1.0)).numpy()
+            x, y = augment(*train.gather(idx.numpy(), speeds), config.augment_yaw,
                            config.augment_mirror)
             x, y = x.to(device), y.to(device)  # (b, T, J, 3)
             loss = prediction_loss(net(x), y, x[:, -1:], config.velocity_loss_weight,
-                                   config.loss_reduction, config.loss_norm)
+                                   config.loss_reduction, config.loss_norm,
+                                   config.loss_horizon_power)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
@@ -390,8 +424,10 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
         if rank == 0:
             pred, target = predict(model, val_batches, device=device)
             entry['val_mpjpe_mm'] = metrics.mean_error_mm(pred, target)
+            horizons = [ms for ms in metrics.HORIZONS_MS  # those the windows reach
+                        if metrics.horizon_frame(ms, fps) <= target.shape[1]]
             entry.update({f'val_{ms}ms_mm': v for ms, v in metrics.mpjpe_at_horizons_mm(
-                pred, target, fps).items()})
+                pred, target, fps, horizons).items()})
             history.append(entry)
             if entry['val_mpjpe_mm'] < best_val:
                 best_val = entry['val_mpjpe_mm']

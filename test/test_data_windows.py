@@ -68,6 +68,25 @@ def test_window_set_contents_on_a_tiny_recording():
     np.testing.assert_array_equal(targets[0, :, 1, 2], [9, 10])
 
 
+def test_time_warped_windows_resample_each_window_and_stay_in_their_recording():
+    frames = np.arange(12, dtype=np.float32)[:, None, None] * np.ones((1, 2, 3), np.float32)
+    ws = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], input_frames=2,
+                         output_frames=2, stride_frames=2)
+    plain = ws.gather([0, 1, 2])
+    same = ws.gather_time_warped([0, 1, 2], np.ones(3))
+    np.testing.assert_array_equal(plain[0], same[0])
+    np.testing.assert_array_equal(plain[1], same[1])
+    x, y = ws.gather_time_warped([0, 0, 2], np.array([0.5, 2.0, 1.5]))
+    np.testing.assert_allclose(x[0, :, 0, 0], [0.0, 0.5])   # half speed: between frames
+    np.testing.assert_allclose(y[0, :, 0, 0], [1.0, 1.5])
+    np.testing.assert_allclose(x[1, :, 0, 0], [0.0, 2.0])   # 2x: every other frame
+    np.testing.assert_allclose(y[1, :, 1, 2], [4.0, 6.0])
+    # Recording 1 (frames 7..11) from its start: 1.5x would need frame 11.5, so the
+    # speed is lowered to 4 / 3 and the window ends on the recording's last frame.
+    np.testing.assert_allclose(np.concatenate([x[2], y[2]])[:, 0, 0],
+                               7.0 + np.arange(4) * 4.0 / 3.0, rtol=1e-6)
+
+
 def _fixture_config(tmp_path, **changes):
     values = {'data_root': str(FIXTURES), 'cache_dir': str(tmp_path / 'cache'), 'fps': 60.0,
               'input_frames': 20, 'output_frames': 10, 'stride_frames': 5,

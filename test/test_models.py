@@ -88,6 +88,49 @@ def test_residual_variant_predicts_offsets_from_the_last_pose(name):
 
 
 @pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_velocity_residual_starts_as_damped_constant_velocity(name):
+    model = registry.build(name, {**SMALL[name], 'residual': True, 'velocity_residual': True,
+                                  'velocity_damping_frames': 4.0}).eval()
+    with torch.no_grad():
+        for p in model.output.parameters():
+            p.zero_()
+    x = _x()
+    t = torch.arange(1, 7, dtype=torch.float32).view(1, -1, 1, 1)
+    gain = 4.0 * (1.0 - torch.exp(-t / 4.0))  # steps of 0.88, 0.79, ... frames: damped
+    expected = x[:, -1:] + gain * (x[:, -1:] - x[:, -2:-1])
+    torch.testing.assert_close(model(x), expected)
+    # With the gains learnt to 0 it is zero velocity; they are trained.
+    model(x).sum().backward()
+    assert model.velocity_gain.grad.abs().sum() > 0
+    with torch.no_grad():
+        model.velocity_gain.zero_()
+    assert torch.equal(model(x), x[:, -1:].expand(-1, 6, -1, -1))
+    with pytest.raises(AssertionError, match='velocity_residual needs residual'):
+        registry.build(name, {**SMALL[name], 'velocity_residual': True})
+
+
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
+def test_fallback_gate_trusts_the_forecast_or_falls_back_to_the_last_pose(name):
+    torch.manual_seed(0)
+    plain = registry.build(name, {**SMALL[name], 'residual': True}).eval()
+    gated = registry.build(name, {**SMALL[name], 'residual': True,
+                                  'fallback_gate': True}).eval()
+    plain.load_state_dict({k: v for k, v in gated.state_dict().items()
+                           if not k.startswith('fallback.')})
+    x = _x()
+    last = x[:, -1:]
+    trust = torch.sigmoid(torch.tensor(4.0))  # the start: the same weight everywhere
+    torch.testing.assert_close(gated(x), last + trust * (plain(x) - last))
+    with torch.no_grad():
+        gated.fallback.bias.fill_(-100.0)  # unsure everywhere: the last pose
+    torch.testing.assert_close(gated(x), last.expand(-1, 6, -1, -1))
+    with torch.no_grad():
+        gated.fallback.bias.fill_(4.0)
+    gated(x).sum().backward()
+    assert gated.fallback.weight.grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize('name', registry.TEMPORAL_ENCODERS)
 def test_residual_gate_starts_as_the_residual_and_learns_each_outputs_weight(name):
     torch.manual_seed(0)
     plain = registry.build(name, {**SMALL[name], 'residual': True}).eval()

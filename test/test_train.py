@@ -14,6 +14,8 @@
 
 """Training: seeded, schedules, best checkpoint, classifier, and resuming."""
 
+from pathlib import Path
+
 from motionte_ros import checkpoint, train
 from motionte_ros.config import from_dict
 from motionte_ros.models.testing import tiny_train_config
@@ -55,6 +57,40 @@ def test_resume_continues_where_it_stopped(tmp_path):
 def test_resume_without_state_raises(tmp_path):
     with pytest.raises(FileNotFoundError, match='no training state'):
         train.run(_config(tmp_path), resume=True, progress=False)
+
+
+def test_horizon_weights_fall_with_the_horizon_and_average_one():
+    torch.testing.assert_close(train.horizon_weights(4, 0.0), torch.ones(4))
+    w = train.horizon_weights(4, 1.0)
+    torch.testing.assert_close(w, torch.tensor([1, 1 / 2, 1 / 3, 1 / 4]) * 4 / (25 / 12))
+    assert float(w.mean()) == pytest.approx(1.0)
+    pred, target = torch.zeros(2, 4, 24, 3), torch.zeros(2, 4, 24, 3)
+    target[:, 0, :, 0] = 1.0  # an error in the first frame only
+    last = torch.zeros(2, 1, 24, 3)
+    plain = train.prediction_loss(pred, target, last, 0.0, 'mean', 'euclidean')
+    weighted = train.prediction_loss(pred, target, last, 0.0, 'mean', 'euclidean', 1.0)
+    assert float(weighted) == pytest.approx(float(plain) * float(w[0]), rel=1e-5)
+
+
+def test_a_run_with_every_forecast_lever_is_reproducible(tmp_path):
+    fixtures = Path(__file__).resolve().parent / 'fixtures'
+    data = {'data_root': str(fixtures), 'cache_dir': str(tmp_path / 'cache'),
+            'input_frames': 5, 'output_frames': 10, 'stride_frames': 2,
+            'val_subjects': ['35'], 'test_subjects': [], 'short_trials': 'keep'}
+    levers = {'synthetic_windows': 0, 'data': data, 'batch_size': 8, 'epochs': 2,
+              'augment_speed': 0.5, 'loss_horizon_power': 0.5, 'augment_yaw': True,
+              'classifier_epochs': 0}
+    model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
+             'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
+             'residual_gate': True, 'velocity_residual': True, 'fallback_gate': True,
+             'input_frames': 5, 'output_frames': 10}
+    runs = [train.run(_config(tmp_path / name, model_config=model, **levers), progress=False)
+            for name in ('a', 'b')]
+    assert [e['loss'] for e in runs[0].history] == [e['loss'] for e in runs[1].history]
+    for key, value in runs[0].final_state.items():
+        assert torch.equal(value, runs[1].final_state[key]), key
+    with pytest.raises(ValueError, match='augment_speed needs recorded windows'):
+        train.run(_config(tmp_path / 'c', augment_speed=0.5), progress=False)
 
 
 def test_input_dropout_rises_linearly():

@@ -41,7 +41,8 @@ class WindowSet:
 
     def __init__(self, frames: np.ndarray, recording_offsets: np.ndarray,
                  recording_index: np.ndarray, start_frame: np.ndarray, labels: np.ndarray,
-                 input_frames: int, output_frames: int):
+                 input_frames: int, output_frames: int,
+                 recording_lengths: Optional[np.ndarray] = None):
         """Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`."""
         n = len(recording_index)
         assert frames.ndim == 3, f'expected (T, J, 3) frames, got {frames.shape}'
@@ -54,6 +55,9 @@ class WindowSet:
         self.labels = np.asarray(labels, dtype=np.int64)                        # (N,)
         self.input_frames = int(input_frames)
         self.output_frames = int(output_frames)
+        # (R,) frames of each recording; needed only by gather_time_warped.
+        self.recording_lengths = (None if recording_lengths is None
+                                  else np.asarray(recording_lengths, dtype=np.int64))
         self._inputs: Optional[np.ndarray] = None
         self._targets: Optional[np.ndarray] = None
 
@@ -72,6 +76,34 @@ class WindowSet:
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         return (self._gather(indices, 0, self.input_frames),
                 self._gather(indices, self.input_frames, self.output_frames))
+
+    def gather_time_warped(self, indices: Sequence[int], speeds: np.ndarray
+                           ) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return window pairs like gather(), each played `speeds[i]` times as fast.
+
+        Window i's frames are sampled every speeds[i] source frames from its
+        start, linearly interpolated (preprocess.interpolation_weights); a
+        speed that would run past the end of the recording is lowered to fit.
+        Speed 1 is gather() exactly.
+        """
+        from motionte_ros.data.preprocess import interpolation_weights
+        assert self.recording_lengths is not None, 'time warping needs recording_lengths'
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        length = self.input_frames + self.output_frames
+        rec = self.recording_index[indices]
+        start = self.start_frame[indices]
+        room = (self.recording_lengths[rec] - 1 - start) / max(1, length - 1)
+        speed = np.clip(np.asarray(speeds, dtype=np.float64).reshape(-1), 1e-3, room)
+        first = self.recording_offsets[rec] + start
+        query = first[:, None] + speed[:, None] * np.arange(length)  # (B, length) frames
+        left, right, weight = interpolation_weights(
+            np.arange(self.frames.shape[0], dtype=np.float64), query.reshape(-1))
+        w = weight.astype(np.float32)[:, None, None]
+        pairs = ((1.0 - w) * np.asarray(self.frames[left], dtype=np.float32)
+                 + w * np.asarray(self.frames[right], dtype=np.float32)).reshape(
+            (len(indices), length) + self.frames.shape[1:])
+        return pairs[:, :self.input_frames], pairs[:, self.input_frames:]
 
     @property
     def inputs(self) -> np.ndarray:
@@ -103,4 +135,5 @@ def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
         labels.append(np.full(s.size, recording_labels[r], dtype=np.int64))
     cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64))
     return WindowSet(frames, np.asarray(recording_offsets), cat(index), cat(starts),
-                     cat(labels), input_frames, output_frames)
+                     cat(labels), input_frames, output_frames,
+                     recording_lengths=np.asarray(recording_lengths))

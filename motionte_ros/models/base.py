@@ -36,7 +36,16 @@ sees the motion relative to the pose and the pose (`anchor_scale`: that
 pose's own network units per metre, since it is far larger than the motion
 of a few frames); `input_scale` sets network units per metre;
 `activation` 'tanh' replaces the paper's sigmoid; `init` 'xavier' replaces
-the sparse Gaussian one.
+the sparse Gaussian one.  `velocity_residual` (with `residual`) adds a
+learnt, damped constant-velocity extrapolation of the last two observed
+frames to the residual: output frame t gets gain[t, j] times the last
+frame-to-frame motion of joint j, the gains starting at tau (1 - exp(-t / tau))
+frames (`velocity_damping_frames` tau), so the network predicts corrections to
+a motion that first continues and then stops; a gain learnt to 0 is the last
+pose (zero velocity).  `fallback_gate` learns from the bottleneck, per window
+and output frame, how far to trust the forecast: out = last + a (forecast -
+last), a = sigmoid(.) in (0, 1) starting near 1, so an unsure model falls back
+towards the last pose.
 
 Input dropout: the paper trains with "increasing input dropout".  We read it
 as one dropout probability on the input coordinates that the trainer raises
@@ -126,7 +135,9 @@ class TemporalEncoder(nn.Module):
                  num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
                  activation: str = 'sigmoid', relative_input: bool = False,
                  residual_gate: bool = False, output_dct_coefficients: int = 0,
-                 relative_anchor: bool = False, anchor_scale: float = 0.0):
+                 relative_anchor: bool = False, anchor_scale: float = 0.0,
+                 velocity_residual: bool = False, velocity_damping_frames: float = 10.0,
+                 fallback_gate: bool = False):
         super().__init__()
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
@@ -163,6 +174,18 @@ class TemporalEncoder(nn.Module):
         assert residual or not residual_gate, 'residual_gate needs residual'
         self.residual_gate = (nn.Parameter(torch.ones(output_frames, num_joints, 3))
                               if residual_gate else None)
+        # Gain of the last frame-to-frame motion in each output frame and joint, learnt
+        # from a constant velocity damped over velocity_damping_frames.
+        assert residual or not velocity_residual, 'velocity_residual needs residual'
+        assert velocity_damping_frames > 0, 'velocity_damping_frames must be positive'
+        assert input_frames >= 2 or not velocity_residual, 'velocity_residual needs 2 frames'
+        steps = torch.arange(1, output_frames + 1, dtype=torch.float32)
+        self.velocity_gain = (nn.Parameter(
+            (velocity_damping_frames * (1.0 - torch.exp(-steps / velocity_damping_frames)))
+            .view(-1, 1, 1).repeat(1, num_joints, 1)) if velocity_residual else None)
+        # Per window and output frame: how far the forecast departs from the last pose.
+        assert residual or not fallback_gate, 'fallback_gate needs residual'
+        self.fallback = nn.Linear(bottleneck_units, output_frames) if fallback_gate else None
 
     def encode(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Return hidden features (each (B, D)) including 'lower' and 'bottleneck'."""
@@ -172,6 +195,8 @@ class TemporalEncoder(nn.Module):
         """Initialise every weight with `scheme` ('sparse_gaussian' or 'xavier')."""
         generator = torch.Generator().manual_seed(seed)
         for module in self.modules():
+            if module is self.fallback:
+                continue
             if isinstance(module, (nn.Linear, nn.Conv1d)):  # (out, in[, width])
                 w = module.weight.data.reshape(1, module.weight.shape[0], -1)
                 init_weight_(w, module.bias.data, scheme, generator)
@@ -180,6 +205,10 @@ class TemporalEncoder(nn.Module):
                 w = module.weight.data.transpose(1, 2).contiguous()
                 init_weight_(w, module.bias.data, scheme, generator)
                 module.weight.data.copy_(w.transpose(1, 2))
+        if self.fallback is not None:  # starts trusting the forecast: sigmoid(4) = 0.98
+            with torch.no_grad():
+                self.fallback.weight.zero_()
+                self.fallback.bias.fill_(4.0)
 
     def check_input(self, x: torch.Tensor) -> None:
         """Raise if `x` is not (B, input_frames, num_joints, 3) floating point."""
@@ -211,6 +240,11 @@ class TemporalEncoder(nn.Module):
             out = out + self.residual_gate * last
         elif self.residual:
             out = out + last
+        if self.velocity_gain is not None:
+            out = out + self.velocity_gain * (last - x[:, -2:-1])  # (T_out, J, 1) x (B, 1, J, 3)
+        if self.fallback is not None:
+            trust = torch.sigmoid(self.fallback(feats['bottleneck']))  # (B, T_out)
+            out = last + trust[:, :, None, None] * (out - last)
         return out, feats
 
     def forward(self, x: torch.Tensor, dropout: bool = None) -> torch.Tensor:

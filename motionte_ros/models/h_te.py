@@ -63,6 +63,9 @@ class HTEConfig:
     relative_input: bool = False         # encoder sees the window minus its last pose
     relative_anchor: bool = False        # with relative_input: last frame = the pose
     anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
+    velocity_residual: bool = False      # with residual: + learnt damped constant velocity
+    velocity_damping_frames: float = 10.0  # its gains start at tau (1 - exp(-t / tau))
+    fallback_gate: bool = False          # with residual: learnt trust, else the last pose
     # Another body (a benchmark's native joint set, e.g. benchmarks/cmu_benchmark.py):
     # its joint count and the joint indices of trunk, left arm, right arm, left leg,
     # right leg in that order.  () = the standard body's skeleton.LIMBS.
@@ -94,7 +97,10 @@ class HTE(TemporalEncoder):
                          config.relative_input, residual_gate=config.residual_gate,
                          output_dct_coefficients=config.output_dct_coefficients,
                          relative_anchor=config.relative_anchor,
-                         anchor_scale=config.anchor_scale)
+                         anchor_scale=config.anchor_scale,
+                         velocity_residual=config.velocity_residual,
+                         velocity_damping_frames=config.velocity_damping_frames,
+                         fallback_gate=config.fallback_gate)
         assert sorted(_LIMB_ORDER) == sorted(skeleton.LIMB_NAMES), \
             f'H-TE expects limbs {_LIMB_ORDER}, skeleton has {skeleton.LIMB_NAMES}'
         self.config = config

@@ -41,6 +41,9 @@ class STEConfig:
     relative_input: bool = False         # encoder sees the window minus its last pose
     relative_anchor: bool = False        # with relative_input: last frame = the pose
     anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
+    velocity_residual: bool = False      # with residual: + learnt damped constant velocity
+    velocity_damping_frames: float = 10.0  # its gains start at tau (1 - exp(-t / tau))
+    fallback_gate: bool = False          # with residual: learnt trust, else the last pose
 
 
 class STE(TemporalEncoder):
@@ -53,7 +56,10 @@ class STE(TemporalEncoder):
                          relative_input=config.relative_input, residual_gate=config.residual_gate,
                          output_dct_coefficients=config.output_dct_coefficients,
                          relative_anchor=config.relative_anchor,
-                         anchor_scale=config.anchor_scale)
+                         anchor_scale=config.anchor_scale,
+                         velocity_residual=config.velocity_residual,
+                         velocity_damping_frames=config.velocity_damping_frames,
+                         fallback_gate=config.fallback_gate)
         assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)
