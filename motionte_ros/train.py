@@ -77,8 +77,10 @@ class TrainConfig:
     loss_norm: str = 'squared'
     augment_yaw: bool = False            # rotate each training window about Z at random
     augment_mirror: bool = False         # mirror half the training windows left <-> right
-    # > 0: time-warp each training window to a random speed in [1 - a, 1 + a] (0.5: 0.5-1.5x)
-    augment_speed: float = 0.0
+    # Time-warp each training window to a speed drawn uniformly from [min, max] (0.5:
+    # half as fast); 1, 1 = off.
+    augment_speed_min: float = 1.0
+    augment_speed_max: float = 1.0
     # Weight of output frame t in the loss proportional to t ** -p (mean 1); 0 = uniform.
     loss_horizon_power: float = 0.0
     max_train_windows: int = 0           # > 0: a seeded subset of this many training windows
@@ -357,10 +359,13 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
         f'batch size {config.batch_size} must divide among {world} ranks'
     torch.manual_seed(config.seed)
     train, val, fps, info = load_data(config, progress and rank == 0)
-    if config.augment_speed > 0 and not hasattr(train.windows, 'gather_time_warped'):
-        raise ValueError('augment_speed needs recorded windows (data:), not synthetic_windows')
-    if not 0.0 <= config.augment_speed < 1.0:
-        raise ValueError(f'augment_speed must lie in [0, 1), got {config.augment_speed}')
+    lo, hi = config.augment_speed_min, config.augment_speed_max
+    warp = (lo, hi) != (1.0, 1.0)
+    if warp and not hasattr(train.windows, 'gather_time_warped'):
+        raise ValueError('augment_speed_min/max need recorded windows (data:), '
+                         'not synthetic_windows')
+    if not 0.0 < lo <= hi:
+        raise ValueError(f'need 0 < augment_speed_min <= augment_speed_max, got {lo}, {hi}')
     val_batches = list(val.batches()) if rank == 0 else []  # gathered once, scored per epoch
     model = registry.build(config.model, {**config.model_config,
                                           'input_dropout': config.input_dropout_end})
@@ -401,9 +406,8 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
             idx = perm[step * config.batch_size:(step + 1) * config.batch_size]
             idx = idx[rank * per_rank:(rank + 1) * per_rank]
             speeds = None
-            if config.augment_speed > 0:  # seeded by the torch.manual_seed above
-                speeds = (1.0 + config.augment_speed * (
-                    2.0 * torch.rand(len(idx), dtype=torch.float64) - 1.0)).numpy()
+            if warp:  # seeded by the torch.manual_seed above
+                speeds = (lo + (hi - lo) * torch.rand(len(idx), dtype=torch.float64)).numpy()
             x, y = augment(*train.gather(idx.numpy(), speeds), config.augment_yaw,
                            config.augment_mirror)
             x, y = x.to(device), y.to(device)  # (b, T, J, 3)

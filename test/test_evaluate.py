@@ -15,6 +15,7 @@
 """MPJPE against hand-computed values, and evaluation on a tiny synthetic dataset."""
 
 import json
+from pathlib import Path
 
 from motionte_ros import evaluate, metrics, plots, skeleton
 from motionte_ros.data.labels import CLASS_NAMES
@@ -120,3 +121,25 @@ def test_a_model_observing_fewer_frames_sees_the_last_frames_of_each_window(tmp_
     with pytest.raises(ValueError, match='120->100 frames'):
         evaluate.run([checkpoint.save(tmp_path / 'long.pt', longer, fps=60.0)],
                      windows=windows, fps=60.0)
+
+
+def test_everyday_set_holds_other_trials_and_the_split_slowed_down(tmp_path):
+    from motionte_ros.data import preprocess
+    from motionte_ros.data.dataset import build_dataset, DataConfig
+    fixtures = Path(__file__).resolve().parent / 'fixtures'
+    ds = build_dataset(DataConfig(data_root=str(fixtures), cache_dir=str(tmp_path),
+                                  input_frames=10, output_frames=10, stride_frames=5,
+                                  val_subjects=('35',), test_subjects=()))
+    windows, names = evaluate.everyday_windows(ds, 'train', (2.0, 3.0))
+    assert names == ['other', 'slowed 2x', 'slowed 3x']
+    walk = ds.recordings[0]  # 07_03, walking: no 'other' group, two slowed copies
+    assert walk.name == 'cmu/07_03' and walk.num_frames == 60
+    slowed = preprocess.resample(walk.positions_m, 60.0, 120.0)
+    assert len(slowed) == 119
+    counts = np.bincount(windows.labels, minlength=3)
+    assert counts[0] == 0 and counts[1] == len(range(0, 119 - 20 + 1, 5))
+    first = windows.gather([int(np.flatnonzero(windows.labels == 1)[0])])
+    np.testing.assert_allclose(first[0][0], slowed[:10], atol=1e-6)
+    np.testing.assert_allclose(first[1][0], slowed[10:20], atol=1e-6)
+    with pytest.raises(ValueError, match='slow_factors must be > 1'):
+        evaluate.everyday_windows(ds, 'train', (0.5,))

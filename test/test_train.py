@@ -78,8 +78,8 @@ def test_a_run_with_every_forecast_lever_is_reproducible(tmp_path):
             'input_frames': 5, 'output_frames': 10, 'stride_frames': 2,
             'val_subjects': ['35'], 'test_subjects': [], 'short_trials': 'keep'}
     levers = {'synthetic_windows': 0, 'data': data, 'batch_size': 8, 'epochs': 2,
-              'augment_speed': 0.5, 'loss_horizon_power': 0.5, 'augment_yaw': True,
-              'classifier_epochs': 0}
+              'augment_speed_min': 0.33, 'augment_speed_max': 1.5,
+              'loss_horizon_power': 0.5, 'augment_yaw': True, 'classifier_epochs': 0}
     model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
              'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
              'residual_gate': True, 'velocity_residual': True, 'fallback_gate': True,
@@ -89,8 +89,8 @@ def test_a_run_with_every_forecast_lever_is_reproducible(tmp_path):
     assert [e['loss'] for e in runs[0].history] == [e['loss'] for e in runs[1].history]
     for key, value in runs[0].final_state.items():
         assert torch.equal(value, runs[1].final_state[key]), key
-    with pytest.raises(ValueError, match='augment_speed needs recorded windows'):
-        train.run(_config(tmp_path / 'c', augment_speed=0.5), progress=False)
+    with pytest.raises(ValueError, match='need recorded windows'):
+        train.run(_config(tmp_path / 'c', augment_speed_min=0.5), progress=False)
 
 
 def test_input_dropout_rises_linearly():
