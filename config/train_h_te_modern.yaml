@@ -2,8 +2,8 @@
 # tanh units, a gated residual to the last input frame plus a learnt, damped
 # constant-velocity extrapolation, an encoder that sees the motion relative to that pose and
 # the pose, a DCT output head (the 20 lowest temporal frequencies), Adam with cosine decay
-# over batches of 100, a loss of joint distances weighted towards the near frames with a
-# velocity term, and yaw/mirror/speed augmentation; it observes the last 10 frames (0.17 s;
+# over batches of 100, a loss of joint distances with a velocity term, and yaw/mirror/speed
+# augmentation; it observes the last 10 frames (0.17 s;
 # the paper: 100).  Each lever was chosen on the validation split (docs/models.md).
 #   motionte train --config config/train_h_te_modern.yaml --json out/train_h_te_modern.json
 model: h_te
@@ -38,10 +38,9 @@ input_dropout_start: 0.1
 input_dropout_end: 0.3
 velocity_loss_weight: 1.0
 loss_norm: euclidean     # each joint's distance (the MPJPE the benchmarks score), not squared
-loss_horizon_power: 0.5  # frame t weighs t ** -0.5 (mean 1): the near frames count more
 max_val_windows: 2000
 classifier_epochs: 30
 time_budget_s: 0         # none: a stop that depends on the host's load would change the weights
 seed: 0
-num_threads: 2
+num_threads: 1           # one thread: as fast on the shared 2-core host, and reproducible
 output: out/h_te_cmu_modern.pt
