@@ -143,3 +143,31 @@ def test_everyday_set_holds_other_trials_and_the_split_slowed_down(tmp_path):
     np.testing.assert_allclose(first[1][0], slowed[10:20], atol=1e-6)
     with pytest.raises(ValueError, match='slow_factors must be > 1'):
         evaluate.everyday_windows(ds, 'train', (0.5,))
+
+
+def test_evaluate_command_scores_the_everyday_set_of_a_split(tmp_path, capsys):
+    from motionte_ros import train
+    from motionte_ros.config import from_dict
+    from motionte_ros.models.testing import tiny_train_config
+    fixtures = Path(__file__).resolve().parent / 'fixtures'
+    model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
+             'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
+             'velocity_residual': True, 'input_frames': 5, 'output_frames': 10}
+    ckpt = tmp_path / 'm.pt'
+    train.run(from_dict(train.TrainConfig, tiny_train_config(
+        ckpt, model_config=model, epochs=1, classifier_epochs=0)), progress=False)
+    config = tmp_path / 'eval.yaml'
+    config.write_text(
+        f'data: {{data_root: "{fixtures}", cache_dir: "{tmp_path / "cache"}", '
+        'input_frames: 10, output_frames: 10, stride_frames: 5, '
+        'val_subjects: ["35"], test_subjects: []}\n'
+        'horizons_ms: [80, 160]\nslow_factors: [2.0, 3.0]\n')
+    out = tmp_path / 'e.json'
+    assert evaluate.main(['--checkpoint', str(ckpt), '--config', str(config),
+                          '--set', 'everyday', '--split', 'val', '--json', str(out)]) == 0
+    table = capsys.readouterr().out
+    assert 'everyday set of the val split, average over groups' in table
+    results = json.loads(out.read_text())
+    # 35_17 (30 frames at 60 Hz, running) slowed 2x (59 frames) and 3x (88 frames).
+    assert results['windows_per_action'] == {'slowed 2x': 8, 'slowed 3x': 14}
+    assert set(results['models']) == {'zero_velocity', 'constant_velocity', 'm'}
