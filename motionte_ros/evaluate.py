@@ -265,10 +265,11 @@ def format_table(results: Dict[str, Any]) -> str:
     names = list(results['models'])
     width = max(len(n) for n in names) + 2
     head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
-    over = 'groups' if results['config'].get('eval_set') == 'everyday' else 'actions'
-    lines = [f"MPJPE (mm), {results['config'].get('eval_set', 'test')} set of the "
-             f"{results['config']['split']} split, average over {over}, "
-             f"{results['windows']} windows at "
+    cfg = results['config']
+    where = (f"{cfg['eval_set']} set of the {cfg.get('split', 'test')} split, "
+             if 'eval_set' in cfg else '')
+    over = 'groups' if cfg.get('eval_set') == 'everyday' else 'actions'
+    lines = [f"MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
     for name in names:
         avg = results['models'][name]['average']
