@@ -60,7 +60,8 @@ class STE(TemporalEncoder):
                          velocity_residual=config.velocity_residual,
                          velocity_damping_frames=config.velocity_damping_frames,
                          fallback_gate=config.fallback_gate)
-        assert len(config.hidden_units) >= 1, 'S-TE needs at least one hidden layer'
+        if not (len(config.hidden_units) >= 1):
+            raise ValueError('S-TE needs at least one hidden layer')
         self.config = config
         sizes = (config.input_frames * NUM_COORDS,) + tuple(config.hidden_units)
         self.hidden = nn.ModuleList(nn.Linear(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
