@@ -69,6 +69,25 @@ def test_window_set_contents_on_a_tiny_recording():
     np.testing.assert_array_equal(targets[0, :, 1, 2], [9, 10])
 
 
+def test_time_warped_windows_resample_each_window_and_stay_in_their_recording():
+    frames = np.arange(12, dtype=np.float32)[:, None, None] * np.ones((1, 2, 3), np.float32)
+    ws = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], input_frames=2,
+                         output_frames=2, stride_frames=2)
+    plain = ws.gather([0, 1, 2])
+    same = ws.gather_time_warped([0, 1, 2], np.ones(3))
+    np.testing.assert_array_equal(plain[0], same[0])
+    np.testing.assert_array_equal(plain[1], same[1])
+    x, y = ws.gather_time_warped([0, 0, 2], np.array([0.5, 2.0, 1.5]))
+    np.testing.assert_allclose(x[0, :, 0, 0], [0.0, 0.5])   # half speed: between frames
+    np.testing.assert_allclose(y[0, :, 0, 0], [1.0, 1.5])
+    np.testing.assert_allclose(x[1, :, 0, 0], [0.0, 2.0])   # 2x: every other frame
+    np.testing.assert_allclose(y[1, :, 1, 2], [4.0, 6.0])
+    # Recording 1 (frames 7..11) from its start: 1.5x would need frame 11.5, so the
+    # speed is lowered to 4 / 3 and the window ends on the recording's last frame.
+    np.testing.assert_allclose(np.concatenate([x[2], y[2]])[:, 0, 0],
+                               7.0 + np.arange(4) * 4.0 / 3.0, rtol=1e-6)
+
+
 def _fixture_config(tmp_path, **changes):
     values = {'data_root': str(FIXTURES), 'cache_dir': str(tmp_path / 'cache'), 'fps': 60.0,
               'input_frames': 20, 'output_frames': 10, 'stride_frames': 5,
@@ -245,10 +264,19 @@ def test_default_splits_on_the_shared_data(tmp_path):
     test_actions = {r.action for r in ds.recordings if r.split == 'test'}
     test_actions |= {d['action'] for d in ds.meta['dropped'] if d['split'] == 'test'}
     assert {'walking', 'running', 'jumping', 'dancing'} <= test_actions
+    # The everyday evaluation set's unseen 'other' trials (02: punch, scoop, swords, wash).
+    test_other = {r.name for r in ds.recordings if r.split == 'test' and r.action == 'other'}
+    assert len(test_other) >= 5, test_other
+    # Validation holds varied motion (01's playground and 35's walks), not one action.
+    val_windows = ds.windows('val')
+    assert len(set(val_windows.labels.tolist())) >= 3
+    assert {r.subject for r in ds.recordings if r.split == 'val'} == {'01', '35'}
     frames = {s: sum(r.num_frames for r in ds.recordings if r.split == s)
               + sum(d['frames'] for d in ds.meta['dropped'] if d['split'] == s)
               for s in ('train', 'val', 'test')}
-    assert 0.15 <= frames['test'] / sum(frames.values()) <= 0.25
+    total = sum(frames.values())
+    assert 0.15 <= frames['test'] / total <= 0.25  # 15,293 of 70,471 frames (21.7 %)
+    assert frames['train'] / total >= 0.25         # 22,138 frames (31.4 %)
     train = ds.windows('train')
     assert train.inputs.shape[1:] == (100, 24, 3) and train.targets.shape[1:] == (100, 24, 3)
     assert len(train) > 1000
