@@ -94,7 +94,7 @@ def package_version() -> str:
     return 'unknown'
 
 
-def _plain(value):
+def plain(value):
     """Return `value` as JSON-like plain Python (tuples become lists, numpy scalars numbers)."""
     return json.loads(json.dumps(value, default=lambda v: v.item() if hasattr(v, 'item')
                                  else str(v)))
@@ -111,29 +111,38 @@ def save(path, model: nn.Module, fps: float, classifier: Optional[ActionClassifi
         'format': FORMAT,
         'format_version': FORMAT_VERSION,
         'model_name': name,
-        'model_config': _plain(registry.config_dict(model)),
+        'model_config': plain(registry.config_dict(model)),
         'state_dict': {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
         'joint_names': list(skeleton.JOINT_NAMES),
         'fps': float(fps),
         'input_frames': int(model.input_frames),
         'output_frames': int(model.output_frames),
         'normalisation': dict(NORMALISATION),
-        'class_names': list(CLASS_NAMES),
-        'classifier_config': _plain(to_dict(classifier.config)) if classifier else None,
+        'class_names': list(classifier.config.class_names or CLASS_NAMES) if classifier
+        else list(CLASS_NAMES),
+        'classifier_config': plain(to_dict(classifier.config)) if classifier else None,
         'classifier_state': ({k: v.detach().cpu().clone()
                               for k, v in classifier.state_dict().items()}
                              if classifier else None),
-        'train_config': _plain(train_config or {}),
-        'metrics': _plain(metrics or {}),
+        'train_config': plain(train_config or {}),
+        'metrics': plain(metrics or {}),
         'data_fingerprint': str(data_fingerprint),
-        'data_summary': _plain(data_summary or {}),
+        'data_summary': plain(data_summary or {}),
         'package_version': package_version(),
-        'extra': _plain(extra or {}),
+        'extra': plain(extra or {}),
     }
+    return write_raw(blob, path, check=False)
+
+
+def write_raw(blob: Dict[str, Any], path, check: bool = True) -> Path:
+    """Write a checkpoint dict to `path` atomically (check: that it loads); return the path."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + '.tmp')
     torch.save(blob, tmp)
     tmp.replace(path)  # never leave a half-written checkpoint behind
+    if check:
+        load(path)
     return path
 
 
@@ -199,9 +208,11 @@ def load(path) -> LoadedCheckpoint:
             classifier.load_state_dict(blob['classifier_state'], strict=True)
         except (ValueError, TypeError, RuntimeError) as e:
             raise CheckpointError(path, f'bad action classifier: {e}') from e
-        if config.num_classes != len(class_names):
-            raise CheckpointError(path, f'classifier has {config.num_classes} outputs but '
-                                  f'{len(class_names)} class names')
+        if config.num_classes != len(class_names) or (
+                config.class_names and tuple(config.class_names) != class_names):
+            raise CheckpointError(path, f'classifier has {config.num_classes} outputs '
+                                  f'{tuple(config.class_names) or ""} but class names '
+                                  f'{class_names}')
         classifier.eval()
         feature = config.feature
     return LoadedCheckpoint(

@@ -26,6 +26,8 @@ COMMANDS = {
     'benchmark': ('motionte_ros.benchmarks.cli',
                   'regenerate a benchmark table (benchmark ours | cmu | h36m)'),
     'bag': ('motionte_ros.bag', 'write recordings to rosbag2 files (bag export)'),
+    'classifier': ('motionte_ros.representation.action_classifier',
+                   'put a calibrated action classifier with unknown onto a checkpoint'),
     'represent': ('motionte_ros.representation.cli',
                   'what the encoders learned (represent classify|limbs|pictures|finetune|'
                   'calibrate)'),

@@ -37,11 +37,13 @@ import math
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from motionte_ros import label_filter
 from motionte_ros import skeleton
 from motionte_ros import trackers
+from motionte_ros.label_filter import LabelFilterConfig
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
-from motionte_ros.models.uncertainty import calibration_scale
+from motionte_ros.models.uncertainty import calibration_floor, calibration_scale
 import numpy as np
 import torch
 
@@ -85,6 +87,10 @@ class PredictorConfig:
     root_velocity_window_s: float = 0.1   # span over which that velocity is measured
     feature_layers: Tuple[str, ...] = ()  # model layers returned per body ('bottleneck', ...)
     classify: bool = False                # return action probabilities (needs a classifier)
+    # Publish the label of the forward filter over classes (label_filter.py) instead of
+    # each window's own; its switching prior and evidence weight are `label_filter`.
+    smooth_labels: bool = True
+    label_filter: LabelFilterConfig = LabelFilterConfig()
     uncertainty_samples: int = 0          # Monte-Carlo dropout passes; 0 = off, else >= 2
     joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
     max_name_tuples: int = 64             # joint-name tuples whose index maps are cached
@@ -133,9 +139,10 @@ class BodyOutput:
     forecast_m: np.ndarray          # (K, 24, 3) float32, root translation restored
     uncertainty_m: Optional[np.ndarray]  # (K, 24, 3) float32 per-axis std, or None
     features: Dict[str, np.ndarray]      # layer -> (D,) float32
-    action_probabilities: Optional[np.ndarray]  # (M,) float32, or None
+    action_probabilities: Optional[np.ndarray]  # (M,) float32 calibrated, or None
     observed_m: np.ndarray          # (24, 3) newest observed pose, NaN where missing
     padded: bool                    # the window was padded with the first frame (warm-up)
+    action: Optional[label_filter.ActionLabel] = None  # the published label (classify)
 
 
 class _Body:
@@ -155,9 +162,11 @@ class _Body:
         self.last_forecast_stamp_ns: Optional[int] = None
         self.dirty = False
         self.observed_m = np.full((_J, 3), np.nan)
+        self.labels: Optional[label_filter.LabelFilter] = None  # made by the first label
 
     def reset(self, frame_id: str) -> None:
         self.frame_id = frame_id
+        self.labels = None
         self.count = 0
         self.mean_m[:] = 0.0
         self.mean_count[:] = 0.0
@@ -203,8 +212,10 @@ class Predictor:
         self.config = config
         self.checkpoint = checkpoint
         self.model = checkpoint.model.eval()
-        # Per-frame spread scale fitted by `motionte represent calibrate` (None: raw spread).
+        # Per-frame spread scale and floor fitted by `motionte represent calibrate` (None: raw).
         self._spread_scale = calibration_scale(getattr(checkpoint, 'extra', None),
+                                               config.uncertainty_samples)
+        self._spread_floor = calibration_floor(getattr(checkpoint, 'extra', None),
                                                config.uncertainty_samples)
         self.model_name = checkpoint.model_name
         self.fps = float(checkpoint.fps)
@@ -446,6 +457,7 @@ class Predictor:
             clf = self.checkpoint.classifier
             with torch.inference_mode():
                 probs = clf.probabilities(feats[self.checkpoint.classifier_feature]).numpy()
+        actions = self._actions([body for _, body in due], probs)
         root = roots_m[:, -1]  # (B, 3)
         if self.config.extrapolate_root:
             velocity = (root - roots_m[:, -1 - self._root_lag]) \
@@ -466,10 +478,29 @@ class Predictor:
                 uncertainty_m=None if spread is None else spread[i],
                 features={name: values[i] for name, values in features.items()},
                 action_probabilities=None if probs is None else probs[i].astype(np.float32),
-                observed_m=body.observed_m.copy(), padded=bool(padded[i])))
+                observed_m=body.observed_m.copy(), padded=bool(padded[i]),
+                action=actions[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
+
+    def _actions(self, bodies: Sequence[_Body], probs: Optional[np.ndarray]
+                 ) -> List[Optional[label_filter.ActionLabel]]:
+        """Return each body's label of calibrated probabilities (B, M), smoothed if configured."""
+        if probs is None:
+            return [None] * len(bodies)
+        clf = self.checkpoint.classifier.config
+        out = []
+        for body, q in zip(bodies, probs):
+            belief = None
+            if self.config.smooth_labels:
+                if body.labels is None:
+                    body.labels = label_filter.LabelFilter(len(q) + 1, self.config.label_filter)
+                belief = body.labels.update(label_filter.evidence(q, clf.unknown_threshold),
+                                            body.last_stamp_ns)
+            out.append(label_filter.action_label(q, self.class_names, clf.unknown_label,
+                                                 clf.unknown_threshold, belief))
+        return out
 
     @torch.inference_mode()
     def _infer(self, x: torch.Tensor):
@@ -482,7 +513,8 @@ class Predictor:
         spread = None
         if self.config.uncertainty_samples:
             _, spread_m = calibrated_mc_dropout_predict(
-                self.model, x, self.config.uncertainty_samples, self._spread_scale)
+                self.model, x, self.config.uncertainty_samples, self._spread_scale,
+                self._spread_floor)
             # Isotropic per-axis std whose summed variance is the spread's square.
             per_axis = (spread_m / math.sqrt(3.0)).unsqueeze(-1).expand(*spread_m.shape, 3)
             spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)

@@ -21,8 +21,9 @@ optimizer and epoch state beside it (`<output>.state.pt`) for `--resume`.
 Under `torchrun` the model is wrapped in DistributedDataParallel (gloo on
 CPU, nccl on GPU); each rank trains on its own shard of every epoch.
 After the encoder, the N-50-20-M action classifier is trained on the best
-encoder's bottleneck features (label -1, 'other', is ignored) and stored in
-the same checkpoint.
+encoder's bottleneck features of the training windows (label -1, 'other',
+is ignored) and stored in the same checkpoint; `motionte classifier`
+(action_classifier.py) replaces it by the calibrated one with `unknown`.
 """
 
 import argparse
@@ -38,7 +39,7 @@ from motionte_ros import checkpoint, cpu, metrics, skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
-from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
+from motionte_ros.models.classifier import ActionClassifier, fit_classifier
 from motionte_ros.models.testing import SYNTHETIC_FPS, synthetic_windows
 import numpy as np
 import torch
@@ -293,22 +294,12 @@ def train_classifier(model, train: Split, val: Split, config: TrainConfig,
             :MAX_CLASSIFIER_WINDOWS].numpy()])
     feats = encoder_features(model, train.batches(keep), feature, device=device)
     labels = torch.as_tensor(train.labels[keep])
-    clf_config = ClassifierConfig(input_units=feats.shape[1], num_classes=len(CLASS_NAMES),
-                                  feature=feature)
-    torch.manual_seed(config.seed)
-    clf = ActionClassifier(clf_config).to(device)
-    clf.set_feature_statistics(feats.to(device))
-    opt = torch.optim.Adam(clf.parameters(), lr=config.classifier_lr)
-    gen = torch.Generator().manual_seed(config.seed)
-    for _ in range(config.classifier_epochs):
-        perm = torch.randperm(len(feats), generator=gen)
-        for i in range(0, len(perm), 256):
-            idx = perm[i:i + 256]
-            loss = F.cross_entropy(clf(feats[idx].to(device)), labels[idx].to(device))
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-    clf.eval()
+    # The one classifier trainer (models/classifier.py); `motionte classifier` replaces
+    # this classifier by one with more data, calibration and `unknown`.
+    clf = fit_classifier(feats.numpy(), labels.numpy(), len(CLASS_NAMES),
+                         epochs=config.classifier_epochs, lr=config.classifier_lr,
+                         seed=config.seed, feature=feature, class_names=CLASS_NAMES)
+    clf.to(device)
     result = {'classifier_train_accuracy': _accuracy(clf, feats, labels, device)}
     keep_va = np.flatnonzero(val.labels >= 0)
     if len(keep_va) > 0:

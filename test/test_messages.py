@@ -19,7 +19,7 @@ from pathlib import Path
 from geometry_msgs.msg import Point
 from hypothesis import given, settings, strategies as st
 
-from motionte_ros import skeleton
+from motionte_ros import label_filter, skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
 from motionte_ros.ros import conversions as conv
@@ -47,16 +47,17 @@ def _messages(rng):
         positions_m=rng.normal(size=(100, 24, 3)).astype(np.float32),
         uncertainty_m=rng.uniform(size=(100, 24, 3)).astype(np.float32))
     features = rng.normal(size=100).astype(np.float32)
-    probabilities = rng.dirichlet(np.ones(5)).astype(np.float32)
-    labels = ('walking', 'running', 'jumping', 'dancing', 'cartwheel')
+    raw = rng.dirichlet(np.ones(5)).astype(np.float32)
+    action = label_filter.action_label(
+        raw, ('walking', 'running', 'jumping', 'dancing', 'cartwheel'), 'unknown', 0.3,
+        belief=rng.dirichlet(np.ones(6)))
     return {
         Skeleton: (conv.skeleton_to_msg(STAMP_NS, 'world', 'b7', joints, positions,
                                         confidence), (positions, confidence)),
         MotionForecast: (conv.forecast_to_msg(forecast), forecast),
         MotionFeatures: (conv.features_to_msg(STAMP_NS, 'world', 'b7', 'bottleneck',
                                               features), features),
-        ActionEstimate: (conv.action_to_msg(STAMP_NS, 'world', 'b7', labels, probabilities),
-                         (labels, probabilities)),
+        ActionEstimate: (conv.action_to_msg(STAMP_NS, 'world', 'b7', action), action),
         ForecastError: (conv.forecast_error_to_msg(STAMP_NS, 'world', 'b7', 'h_te',
                                                    [80, 160, 320], [10.5, 20.25, 40.0],
                                                    [3, 2, 1]), None),
@@ -83,12 +84,15 @@ def _check(msg_type, received, expected):
         assert (stamp_ns, body_id, layer) == (STAMP_NS, 'b7', 'bottleneck')
         np.testing.assert_array_equal(values, expected)
     elif msg_type is ActionEstimate:
-        stamp_ns, body_id, label, confidence, labels, probabilities = \
-            conv.action_from_msg(received)
-        assert labels == expected[0]
-        np.testing.assert_array_equal(probabilities, expected[1])
-        assert label == expected[0][int(np.argmax(expected[1]))]
-        assert confidence == pytest.approx(float(np.max(expected[1])))
+        stamp_ns, body_id, action = conv.action_from_msg(received)
+        assert (stamp_ns, body_id) == (STAMP_NS, 'b7')
+        assert action.labels == expected.labels and action.labels[-1] == 'unknown'
+        assert action.smoothed and action.label == expected.label
+        np.testing.assert_array_equal(action.probabilities, expected.probabilities)
+        np.testing.assert_array_equal(action.raw_probabilities, expected.raw_probabilities)
+        assert action.label == expected.labels[int(np.argmax(expected.probabilities))]
+        assert action.confidence == pytest.approx(float(np.max(expected.probabilities)))
+        assert action.unknown_threshold == pytest.approx(0.3)
     elif msg_type is ForecastError:
         body_id, horizons, errors, counts = conv.forecast_error_from_msg(received)
         assert body_id == 'b7'

@@ -173,8 +173,22 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         assert last_features()[0].layer == 'bottleneck'
         np.testing.assert_allclose(conv.features_from_msg(last_features()[0])[3],
                                    expected.features['bottleneck'], atol=1e-5)
+        assert spin_until(graph.executor, lambda: any(
+            conv.time_to_ns(m.header.stamp) == stamps[-1] for m in graph.got[ActionEstimate]
+            if m.body_id == 'clean'), 5.0)
         actions = [m for m in graph.got[ActionEstimate] if m.body_id == 'clean']
-        assert tuple(actions[-1].labels) == loaded.class_names
+        unknown = loaded.classifier.config.unknown_label
+        assert tuple(actions[-1].labels) == loaded.class_names + (unknown,)
+        # Smoothed by default (the filter saw every forecast of the stream, the reference
+        # only the last), with this window's own probabilities beside the filter's.
+        (last_action,) = [conv.action_from_msg(m)[2] for m in actions
+                          if conv.time_to_ns(m.header.stamp) == stamps[-1]]
+        assert last_action.smoothed and last_action.probabilities.sum() == pytest.approx(1.0)
+        assert last_action.label == unknown or last_action.label in loaded.class_names
+        assert last_action.label == last_action.labels[int(np.argmax(
+            last_action.probabilities))]
+        np.testing.assert_allclose(last_action.raw_probabilities[:-1],
+                                   expected.action_probabilities, atol=1e-5)
         markers = [m for a in graph.got[MarkerArray] for m in a.markers]
         assert any(m.ns == 'motionte/clean' and m.action == Marker.ADD for m in markers)
         # The stale body's markers are deleted, and the drops show in /diagnostics.

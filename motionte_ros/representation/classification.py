@@ -41,13 +41,12 @@ from motionte_ros import checkpoint, cpu
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
-from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
+from motionte_ros.models.classifier import ActionClassifier, fit_classifier
 from motionte_ros.representation import corpus
 from motionte_ros.representation.dsae import DSAEConfig, hidden_units_for_parameters
 from motionte_ros.representation.dsae import train_dsae
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 RAW_WINDOW_FRAMES = 100  # the raw-window baseline: the paper's 1.67 s at 60 Hz
 
@@ -96,38 +95,6 @@ def layer_features(model, windows: np.ndarray, layers: Sequence[str],
             parts[name].append(feats[name].numpy())
     return {name: np.concatenate(p) if p else np.zeros((0, 0), np.float32)
             for name, p in parts.items()}
-
-
-def fit_classifier(features: np.ndarray, labels: np.ndarray, num_classes: int,
-                   hidden_units: Tuple[int, ...] = (50, 20), epochs: int = 40,
-                   lr: float = 3e-3, batch_size: int = 256, seed: int = 0,
-                   feature: str = 'bottleneck') -> ActionClassifier:
-    """Train an N-50-20-M classifier on features (N, D) with class-balanced cross-entropy."""
-    assert features.ndim == 2 and len(features) == len(labels) > 1, \
-        f'expected (N, D) features and N labels, got {features.shape} and {len(labels)}'
-    assert labels.min() >= 0 and labels.max() < num_classes, \
-        f'labels must lie in 0..{num_classes - 1}'
-    torch.manual_seed(seed)
-    x = torch.from_numpy(np.ascontiguousarray(features, dtype=np.float32))
-    y = torch.from_numpy(np.asarray(labels, dtype=np.int64))
-    clf = ActionClassifier(ClassifierConfig(input_units=x.shape[1], hidden_units=hidden_units,
-                                            num_classes=num_classes, feature=feature))
-    clf.set_feature_statistics(x)
-    counts = torch.bincount(y, minlength=num_classes).float()
-    # Classes absent from training get weight 0; the others weigh the same in total.
-    weight = torch.where(counts > 0, counts.sum() / (counts.clamp_min(1) * (counts > 0).sum()),
-                         torch.zeros_like(counts))
-    optimizer = torch.optim.Adam(clf.parameters(), lr=lr)
-    gen = torch.Generator().manual_seed(seed)
-    for _ in range(epochs):
-        perm = torch.randperm(len(x), generator=gen)
-        for i in range(0, len(perm), batch_size):
-            idx = perm[i:i + batch_size]
-            loss = F.cross_entropy(clf(x[idx]), y[idx], weight=weight)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-    return clf.eval()
 
 
 @torch.no_grad()

@@ -49,15 +49,15 @@ class LabelledRecording:
     """One normalised recording with a class index (into labels.CLASS_NAMES)."""
 
     name: str                # e.g. 'cmu/07_03', 'cmu_expmap/test/walking_1'
-    label: int               # index into labels.CLASS_NAMES
+    label: int               # index into labels.CLASS_NAMES, -1 for labels.OTHER
     encoder_split: str       # the temporal encoders' split it is in ('train', 'val', 'test')
     positions_m: np.ndarray  # (F, 24, 3) float32, normalised
     mean_pose_m: np.ndarray  # (24, 3) float32, the subtracted mean pose
 
     @property
     def action(self) -> str:
-        """Return the class name."""
-        return labels.CLASS_NAMES[self.label]
+        """Return the class name (labels.OTHER for -1)."""
+        return labels.CLASS_NAMES[self.label] if self.label >= 0 else labels.OTHER
 
     @property
     def num_frames(self) -> int:
@@ -97,13 +97,19 @@ def is_copy(a: LabelledRecording, b: LabelledRecording,
     return float(distance_m) < tolerance_m
 
 
-def load_corpus(data: Optional[Dict] = None, include_expmap: bool = True
+def load_corpus(data: Optional[Dict] = None, include_expmap: bool = True,
+                include_other: bool = False
                 ) -> Tuple[List[LabelledRecording], List[str], float]:
-    """Return the labelled recordings, the exp-map copies left out and the frame rate."""
+    """
+    Return the labelled recordings, the exp-map copies left out and the frame rate.
+
+    include_other: also the CMU trials of no class (label -1, labels.OTHER).
+    """
     # Whole recordings, however short.
     config = from_dict(DataConfig, {**dict(data or {}), 'short_trials': 'keep'}, where='data')
     ds = build_dataset(config)
-    corpus = [_from_dataset(r) for r in ds.recordings if r.action in labels.CLASS_NAMES]
+    corpus = [_from_dataset(r) for r in ds.recordings
+              if r.action in labels.CLASS_NAMES or include_other]
     copies = []
     if include_expmap:
         root = resolve_data_root(config)

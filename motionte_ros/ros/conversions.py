@@ -31,6 +31,7 @@ from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseArray
 from motionte_ros import skeleton
+from motionte_ros.label_filter import ActionLabel
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
 import numpy as np
@@ -271,24 +272,30 @@ def features_from_msg(msg: MotionFeatures) -> Tuple[int, str, str, np.ndarray]:
     return time_to_ns(msg.header.stamp), msg.body_id, msg.layer, values
 
 
-def action_to_msg(stamp_ns: int, frame_id: str, body_id: str, labels: Sequence[str],
-                  probabilities: np.ndarray) -> ActionEstimate:
-    """Build an ActionEstimate message; the label is the most probable class."""
-    probabilities = np.asarray(probabilities, dtype=np.float32)
-    assert probabilities.shape == (len(labels),), \
-        f'expected {len(labels)} probabilities, got {probabilities.shape}'
-    best = int(np.argmax(probabilities))
+def action_to_msg(stamp_ns: int, frame_id: str, body_id: str, action) -> ActionEstimate:
+    """Build an ActionEstimate message from a label_filter.ActionLabel."""
+    labels = tuple(action.labels)
+    probabilities = np.asarray(action.probabilities, dtype=np.float32)
+    raw = np.asarray(action.raw_probabilities, dtype=np.float32)
+    if probabilities.shape != (len(labels),) or raw.shape != (len(labels),):
+        raise ValueError(f'expected {len(labels)} probabilities, got {probabilities.shape} '
+                         f'and {raw.shape}')
     return ActionEstimate(header=_header(stamp_ns, frame_id), body_id=body_id,
-                          label=labels[best], confidence=float(probabilities[best]),
-                          labels=list(labels), probabilities=_float32_field(probabilities))
+                          label=action.label, confidence=float(action.confidence),
+                          smoothed=bool(action.smoothed), labels=list(labels),
+                          probabilities=_float32_field(probabilities),
+                          raw_probabilities=_float32_field(raw),
+                          unknown_threshold=float(action.unknown_threshold))
 
 
-def action_from_msg(
-        msg: ActionEstimate) -> Tuple[int, str, str, float, Tuple[str, ...], np.ndarray]:
-    """Return (stamp_ns, body_id, label, confidence, labels, probabilities) of a message."""
-    probabilities = np.frombuffer(msg.probabilities, dtype=np.float32).copy()
-    return (time_to_ns(msg.header.stamp), msg.body_id, msg.label, float(msg.confidence),
-            tuple(msg.labels), probabilities)
+def action_from_msg(msg: ActionEstimate) -> Tuple[int, str, ActionLabel]:
+    """Return (stamp_ns, body_id, label_filter.ActionLabel) of an ActionEstimate message."""
+    return time_to_ns(msg.header.stamp), msg.body_id, ActionLabel(
+        label=msg.label, confidence=float(msg.confidence), smoothed=bool(msg.smoothed),
+        labels=tuple(msg.labels),
+        probabilities=np.frombuffer(msg.probabilities, dtype=np.float32).copy(),
+        raw_probabilities=np.frombuffer(msg.raw_probabilities, dtype=np.float32).copy(),
+        unknown_threshold=float(msg.unknown_threshold))
 
 
 def forecast_error_to_msg(stamp_ns: int, frame_id: str, body_id: str, model_name: str,

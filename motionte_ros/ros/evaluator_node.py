@@ -108,7 +108,8 @@ class EvaluatorNode(Node):
 
     def on_action(self, msg: ActionEstimate):
         """Log an action label when it changes."""
-        _, body_id, label, confidence, _, _ = conversions.action_from_msg(msg)
+        _, body_id, action = conversions.action_from_msg(msg)
+        label, confidence = action.label, action.confidence
         self.counts['actions'] += 1
         entry = self.actions.setdefault(body_id, ['', 0.0, 0])
         if label != entry[0]:

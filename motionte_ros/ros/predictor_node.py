@@ -73,6 +73,8 @@ PARAMETERS = {
     'feature_layer': ('bottleneck', "layer published on ~/features ('lower', 'bottleneck', "
                       "'upper', ...); empty: none", False),
     'classify': (True, 'publish action estimates on ~/action (needs a classifier)', False),
+    'smooth_labels': (True, 'publish the label of the forward filter over time (a switching '
+                      'prior); false: of each window alone', False),
     'uncertainty_samples': (0, 'Monte-Carlo dropout passes for the forecast std; 0 = off',
                             False),
     'max_bodies': (10, 'bodies tracked at once; the least recently seen is evicted', False),
@@ -176,7 +178,8 @@ class PredictorNode(Node):
             max_gap_s=p['max_gap_s'], warmup=p['warmup'],
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
-            classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
+            classify=p['classify'], smooth_labels=p['smooth_labels'],
+            uncertainty_samples=p['uncertainty_samples'],
             joint_mapping=_mapping_spec(p['joint_mapping'])))
         self._params = p
         self._pose_names = (self._pose_array_names(p) if p['input_type'] == 'pose_array'
@@ -363,10 +366,9 @@ class PredictorNode(Node):
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
-            if out.action_probabilities is not None:
+            if out.action is not None:
                 self._action_pub.publish(conv.action_to_msg(
-                    out.stamp_ns, out.frame_id, out.body_id, self.predictor.class_names,
-                    out.action_probabilities))
+                    out.stamp_ns, out.frame_id, out.body_id, out.action))
             self._markers_due[out.body_id] = out
 
     def _publish_markers(self, out):

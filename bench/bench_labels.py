@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+How steady and how quick the published action label is: raw against smoothed.
+
+Every recording of one split of the classifier's corpus (default: test;
+representation/action_classifier.py) is streamed frame by frame at 60 Hz
+through the pure Predictor (classify on, a forecast at every frame), and
+each published label is compared with the truth (the recording's class, or
+unknown for an 'other' trial).  Raw: the window's own label (the calibrated
+top class, unknown below the checkpoint's threshold); smoothed: the
+Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
+
+* single clips: label changes per 10 s and accuracy, per recording and in
+  all (changes after the first published label; duration from it);
+* two-action clips: the first `--segment-s` seconds of one recording of a
+  class followed by those of a recording of another class (one recording
+  per class, every ordered pair), as one body without a gap; the delay is
+  the time from the change until the label is first the new class ('not
+  followed' when it never is before the clip ends).
+
+    . .venv/env.sh && python bench/bench_labels.py --checkpoint models/h_te_cmu.pt \\
+        --json out/bench_labels.json
+"""
+
+import argparse
+import dataclasses
+import sys
+from typing import Dict, List, Optional, Tuple
+
+from motionte_ros import checkpoint, cpu, skeleton
+from motionte_ros.config import write_json
+from motionte_ros.label_filter import LabelFilterConfig
+from motionte_ros.models.classifier import decide
+from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.representation import corpus
+import numpy as np
+
+T0_NS = 1_700_000_000_000_000_000
+MAX_CHANGE_DELAY_S = 0.5  # the target: a real change is followed within this
+
+
+def stream_labels(predictor: Predictor, poses_m: np.ndarray, fps: float, body: str
+                  ) -> Tuple[np.ndarray, List[str], List[str]]:
+    """Return the times (N,) s, raw and smoothed labels of every forecast of a stream."""
+    period_ns = NS_PER_S / fps
+    threshold = predictor.checkpoint.classifier.config.unknown_threshold
+    times, raw, smoothed = [], [], []
+    for i, pose in enumerate(poses_m):
+        stamp = T0_NS + int(round(i * period_ns))
+        predictor.add_frame(body, stamp, 'world', skeleton.JOINT_NAMES, pose)
+        for out in predictor.step(stamp):
+            a = out.action
+            m = len(a.labels) - 1
+            raw.append(a.labels[int(decide(a.raw_probabilities[None, :m], threshold)[0])])
+            smoothed.append(a.label)
+            times.append(i / fps)
+    return np.array(times), raw, smoothed
+
+
+def changes(labels: List[str]) -> int:
+    """Return how often consecutive labels differ."""
+    return sum(a != b for a, b in zip(labels[:-1], labels[1:]))
+
+
+def first_time(times: np.ndarray, labels: List[str], label: str, after_s: float
+               ) -> Optional[float]:
+    """Return the first time >= after_s at which `label` is published, or None."""
+    for t, lab in zip(times, labels):
+        if t >= after_s and lab == label:
+            return float(t - after_s)
+    return None
+
+
+def load(split: str, ckpt, data=None):
+    """Return (name, truth label, root-relative poses (F, 24, 3)) of a split's recordings."""
+    from motionte_ros.representation.action_classifier import ClassifierTrainConfig
+    from motionte_ros.representation.action_classifier import split_corpus
+    recordings, _, fps = corpus.load_corpus(data or {}, True, include_other=True)
+    config = ClassifierTrainConfig(data=dict(data or {}))
+    if ckpt.metrics.get('classifier') and 'classifier_training' in ckpt.extra:
+        from motionte_ros.config import from_dict
+        config = from_dict(ClassifierTrainConfig, ckpt.extra['classifier_training'])
+    _, _, splits = split_corpus(recordings, config)
+    clf = ckpt.classifier.config
+    out = []
+    for rec, s in zip(recordings, splits):
+        if s != split:
+            continue
+        if rec.label < 0:
+            truth = clf.unknown_label
+        elif rec.action in ckpt.class_names:
+            truth = rec.action
+        else:
+            continue  # a class the classifier does not know
+        out.append((rec.name, truth, rec.positions_m + rec.mean_pose_m))
+    return out, fps
+
+
+def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
+        data=None) -> Dict:
+    """Replay a split's recordings and two-action clips; return the measurements."""
+    recordings, fps = load(split, ckpt, data)
+    config = PredictorConfig(classify=True, smooth_labels=True, label_filter=filter_config)
+    singles = []
+    for name, truth, poses in recordings:
+        times, raw, smoothed = stream_labels(Predictor(ckpt, config), poses, fps, name)
+        if not len(times):
+            continue
+        duration_s = max(times[-1] - times[0], 1.0 / fps)
+        entry = {'name': name, 'truth': truth, 'duration_s': float(duration_s)}
+        for kind, labels in (('raw', raw), ('smoothed', smoothed)):
+            entry[kind] = {'changes': changes(labels),
+                           'accuracy': float(np.mean([lab == truth for lab in labels]))}
+        singles.append(entry)
+    # Two-action clips: the longest recording of each class, every ordered pair.
+    longest: Dict[str, Tuple[str, np.ndarray]] = {}
+    for name, truth, poses in recordings:
+        if truth != ckpt.classifier.config.unknown_label and (
+                truth not in longest or len(poses) > len(longest[truth][1])):
+            longest[truth] = (name, poses)
+    frames = int(round(segment_s * fps))
+    pairs = []
+    for a, (name_a, poses_a) in sorted(longest.items()):
+        for b, (name_b, poses_b) in sorted(longest.items()):
+            if a == b:
+                continue
+            clip = np.concatenate([poses_a[:frames], poses_b[:frames]])
+            change_s = min(frames, len(poses_a)) / fps
+            times, raw, smoothed = stream_labels(Predictor(ckpt, config), clip, fps, 'pair')
+            entry = {'first': name_a, 'second': name_b, 'from': a, 'to': b,
+                     'change_s': change_s}
+            for kind, labels in (('raw', raw), ('smoothed', smoothed)):
+                entry[kind] = {'delay_s': first_time(times, labels, b, change_s),
+                               'changes': changes(labels)}
+            pairs.append(entry)
+    return {'split': split, 'fps': fps, 'filter': dataclasses.asdict(filter_config),
+            'segment_s': segment_s, 'singles': singles, 'pairs': pairs,
+            'summary': summarise(singles, pairs)}
+
+
+def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
+    """Return changes per 10 s, accuracy and change delays, raw and smoothed."""
+    out = {}
+    duration = sum(s['duration_s'] for s in singles)
+    for kind in ('raw', 'smoothed'):
+        per10 = [10.0 * s[kind]['changes'] / s['duration_s'] for s in singles]
+        delays = [p[kind]['delay_s'] for p in pairs]
+        followed = [d for d in delays if d is not None]
+        out[kind] = {
+            'changes_per_10s': 10.0 * sum(s[kind]['changes'] for s in singles) / duration
+            if duration else float('nan'),
+            'max_changes_per_10s': max(per10) if per10 else float('nan'),
+            'clips_over_1_per_10s': int(sum(v > 1.0 for v in per10)),
+            'accuracy': float(sum(s[kind]['accuracy'] * s['duration_s'] for s in singles)
+                              / duration) if duration else float('nan'),
+            'pairs': len(pairs), 'followed': len(followed),
+            'within_0.5s': int(sum(d <= MAX_CHANGE_DELAY_S for d in followed)),
+            'median_delay_s': float(np.median(followed)) if followed else float('nan'),
+            'max_delay_s': float(max(followed)) if followed else float('nan')}
+    out['clips'] = len(singles)
+    out['seconds'] = duration
+    return out
+
+
+def format_table(result: Dict) -> str:
+    """Return the per-recording and the summary tables."""
+    lines = [f"{result['split']} split, filter {result['filter']}",
+             f"{'recording':<34}{'truth':<18}{'s':>6}{'raw ch/10s':>11}{'sm ch/10s':>10}"
+             f"{'raw acc':>8}{'sm acc':>8}"]
+    for s in result['singles']:
+        d = s['duration_s']
+        lines.append(f"{s['name']:<34}{s['truth']:<18}{d:6.1f}"
+                     f"{10 * s['raw']['changes'] / d:11.1f}"
+                     f"{10 * s['smoothed']['changes'] / d:10.1f}"
+                     f"{100 * s['raw']['accuracy']:7.1f}%{100 * s['smoothed']['accuracy']:7.1f}%")
+    lines.append(f"{'':<18}{'changes/10 s':>13}{'max/clip':>9}{'clips>1':>8}{'accuracy':>9}"
+                 f"{'followed':>9}{'<=0.5 s':>8}{'median s':>9}{'max s':>7}")
+    for kind in ('raw', 'smoothed'):
+        v = result['summary'][kind]
+        lines.append(f"{kind:<18}{v['changes_per_10s']:13.2f}{v['max_changes_per_10s']:9.2f}"
+                     f"{v['clips_over_1_per_10s']:8d}{100 * v['accuracy']:8.1f}%"
+                     f"{v['followed']:>5d}/{v['pairs']:<3d}{v['within_0.5s']:8d}"
+                     f"{v['median_delay_s']:9.2f}{v['max_delay_s']:7.2f}")
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    """Run the label benchmark; print the tables; write --json."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
+    parser.add_argument('--checkpoint', default='models/h_te_cmu.pt')
+    parser.add_argument('--split', default='test', choices=('train', 'val', 'test'),
+                        help='recordings replayed (choose filter settings on val)')
+    parser.add_argument('--switch-rate-hz', type=float,
+                        default=LabelFilterConfig.switch_rate_hz)
+    parser.add_argument('--evidence-interval-s', type=float,
+                        default=LabelFilterConfig.evidence_interval_s)
+    parser.add_argument('--segment-s', type=float, default=5.0,
+                        help='seconds of each recording in a two-action clip')
+    parser.add_argument('--json', help='write the results here')
+    args = parser.parse_args(argv)
+    cpu.use_cpu(1)
+    ckpt = checkpoint.load(args.checkpoint)
+    if ckpt.classifier is None:
+        raise SystemExit(f'{args.checkpoint}: no action classifier (run motionte classifier)')
+    result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
+                                                     args.evidence_interval_s), args.segment_s)
+    result['checkpoint'] = args.checkpoint
+    print(format_table(result))
+    if args.json:
+        write_json(args.json, result)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

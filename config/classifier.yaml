@@ -1,0 +1,21 @@
+# The published action classifier (motionte_ros/representation/action_classifier.py):
+#   motionte classifier --checkpoint models/h_te_cmu.pt --config config/classifier.yaml \
+#     --output models/h_te_cmu.pt --json out/classifier.json
+# Every labelled trial outside the test split trains or validates; docs/representation.md.
+data: {}                  # DataConfig fields; {} = the default CMU dataset and splits
+include_expmap: true      # the CMU exp-map benchmark's recordings (copies of CMU trials left out)
+min_recordings: 2         # a class needs a training and a validation recording outside test
+val_fraction: 0.25        # recordings of each class and of 'other' held out for validation
+feature: bottleneck       # encoder layer classified
+train_stride_frames: 2
+eval_stride_frames: 2
+max_windows_per_class: 3000
+hidden_units: [50, 20]    # N-50-20-M
+epochs: 30
+lr: 0.003
+batch_size: 256
+outlier_weight: 0.5       # 'other' training windows pushed towards a uniform output
+unknown_target: 0.9       # threshold: 90% of the validation 'other' windows become unknown
+ece_bins: 15
+seed: 0
+num_threads: 2

@@ -1,0 +1,329 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Put a calibrated action classifier with `unknown` onto a checkpoint: `motionte classifier`.
+
+`motionte classifier --checkpoint C.pt --config config/classifier.yaml --output C2.pt`
+
+The recordings are every labelled trial of ../shared/data (CMU AMC/BVH and
+the exp-map benchmark's files that are no copy of a CMU trial, corpus.py)
+and the CMU trials of no class ('other').  Those of the test split (the
+dataset's test subjects, the exp-map benchmark's test folder) are only
+scored.  A class is supported when it has at least `min_recordings` other
+recordings; of each class and of the 'other' trials a quarter of the
+recordings (at least one) is the validation split, the rest trains.  The
+N-50-20-M classifier (models/classifier.py) trains on the encoder's
+`feature` layer of the window ending at every `train_stride_frames`-th
+frame, with the 'other' training windows pushed towards a uniform output
+(outlier exposure).  On validation a temperature is fitted (least negative
+log-likelihood of the classes' windows) and the unknown threshold is the
+smallest that turns `unknown_target` of the 'other' windows into unknown.
+Reported per split and class: accuracy (unknown counts as wrong), the
+confusion matrix (unknown as last column), the expected calibration error
+(ECE) of the calibrated top probability, and the unknown rate of 'other'.
+"""
+
+import argparse
+import dataclasses
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import sys
+from typing import Any, Dict, List, Sequence, Tuple
+
+from motionte_ros import checkpoint, cpu
+from motionte_ros.config import load_yaml, to_dict, write_json
+from motionte_ros.data import labels as action_labels
+from motionte_ros.models.classifier import decide, fit_classifier
+from motionte_ros.representation import corpus
+from motionte_ros.representation.classification import layer_features
+import numpy as np
+import torch
+
+SPLITS = ('train', 'val', 'test')
+
+
+@dataclass(frozen=True)
+class ClassifierTrainConfig:
+    """Data, split, classifier, calibration and unknown threshold of `motionte classifier`."""
+
+    data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
+    include_expmap: bool = True          # the CMU exp-map benchmark's recordings join
+    min_recordings: int = 2              # non-test recordings a class needs (train + val)
+    val_fraction: float = 0.25           # recordings of each class (and of 'other') validated
+    feature: str = 'bottleneck'          # encoder layer classified
+    train_stride_frames: int = 2         # frames between training windows of a recording
+    eval_stride_frames: int = 2          # frames between scored windows
+    max_windows_per_class: int = 3000    # seeded cap on training windows per class
+    hidden_units: Tuple[int, ...] = (50, 20)  # N-50-20-M
+    epochs: int = 30
+    lr: float = 3e-3
+    batch_size: int = 256
+    outlier_weight: float = 0.5          # weight of the 'other' windows' uniform target
+    unknown_target: float = 0.9          # share of validation 'other' windows made unknown
+    ece_bins: int = 15                   # equal-width confidence bins of the ECE
+    seed: int = 0                        # seeds the split, subsets and the training
+    num_threads: int = 2                 # CPU threads
+
+    def __post_init__(self):
+        """Check the values; raise ValueError naming the bad one."""
+        if not 0.0 < self.val_fraction < 1.0:
+            raise ValueError(f'val_fraction must lie in (0, 1), got {self.val_fraction}')
+        if not 0.0 <= self.unknown_target < 1.0:
+            raise ValueError(f'unknown_target must lie in [0, 1), got {self.unknown_target}')
+        if self.min_recordings < 2:
+            raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
+
+
+def split_corpus(recordings: Sequence[corpus.LabelledRecording], config: ClassifierTrainConfig
+                 ) -> Tuple[Tuple[str, ...], np.ndarray, np.ndarray]:
+    """
+    Return the supported class names, each recording's class (R,) and its split (R,).
+
+    Class -1 is 'other'; -2 a class with too few recordings (not used).
+    """
+    is_test = np.array([r.encoder_split == 'test' for r in recordings])
+    counts = {}
+    for r, test in zip(recordings, is_test):
+        if r.label >= 0 and not test:
+            counts[r.label] = counts.get(r.label, 0) + 1
+    supported = sorted(k for k, n in counts.items() if n >= config.min_recordings)
+    remap = {old: new for new, old in enumerate(supported)}
+    classes = np.array([remap.get(r.label, -2) if r.label >= 0 else -1 for r in recordings])
+    split = np.where(is_test, 'test', 'train').astype(object)
+    pool = [i for i in range(len(recordings)) if not is_test[i] and classes[i] >= -1]
+    relabelled = [dataclasses.replace(recordings[i], label=int(classes[i])) for i in pool]
+    _, held = corpus.split_recordings(relabelled, config.val_fraction, config.seed)
+    split[[pool[i] for i in held]] = 'val'
+    names = tuple(action_labels.CLASS_NAMES[k] for k in supported)
+    return names, classes, split
+
+
+def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
+                               bins: int = 15) -> float:
+    """Return the ECE: bin-weighted |accuracy - mean confidence| over equal-width bins."""
+    confidence = np.asarray(confidence, dtype=np.float64)
+    if confidence.size == 0:
+        return float('nan')
+    which = np.minimum((confidence * bins).astype(int), bins - 1)
+    total = 0.0
+    for b in range(bins):
+        inside = which == b
+        if inside.any():
+            total += inside.sum() * abs(np.mean(correct[inside]) - confidence[inside].mean())
+    return float(total / confidence.size)
+
+
+def fit_temperature(logits: np.ndarray, labels: np.ndarray) -> float:
+    """Return the temperature (0.05-20) of least negative log-likelihood of labels (N,)."""
+    logits_t = torch.from_numpy(np.asarray(logits, dtype=np.float64))
+    labels_t = torch.from_numpy(np.asarray(labels, dtype=np.int64))
+    grid = np.exp(np.linspace(math.log(0.05), math.log(20.0), 241))
+    nll = [float(torch.nn.functional.cross_entropy(logits_t / t, labels_t)) for t in grid]
+    return float(grid[int(np.argmin(nll))])
+
+
+def choose_threshold(other_top: np.ndarray, target: float) -> float:
+    """Return the least threshold below which `target` of top probabilities (N,) lie."""
+    if other_top.size == 0 or target <= 0:
+        return 0.0
+    ordered = np.sort(other_top)
+    k = int(math.ceil(target * len(ordered))) - 1
+    nxt = ordered[k + 1] if k + 1 < len(ordered) else ordered[k] + 1e-6
+    return float(min(1.0, 0.5 * (ordered[k] + nxt) if nxt > ordered[k] else ordered[k] + 1e-6))
+
+
+def report(probs: np.ndarray, classes: np.ndarray, class_names: Sequence[str],
+           threshold: float, bins: int) -> Dict[str, Any]:
+    """Return per-class accuracy, confusion (unknown last) and ECE, and the other's unknown rate."""
+    m = len(class_names)
+    decided = decide(probs, threshold) if len(probs) else np.zeros(0, np.int64)
+    known = classes >= 0
+    top = probs.max(axis=1) if len(probs) else np.zeros(0)
+    correct = decided == classes  # unknown counts as wrong
+    # The ECE is of the confidence (the calibrated top probability) against the top class.
+    top_right = (probs.argmax(axis=1) if len(probs) else np.zeros(0, np.int64)) == classes
+    matrix = np.zeros((m, m + 1), dtype=np.int64)
+    np.add.at(matrix, (classes[known], decided[known]), 1)
+    per_class = {}
+    for k, name in enumerate(class_names):
+        rows = classes == k
+        if rows.any():
+            per_class[name] = {
+                'windows': int(rows.sum()), 'accuracy': float(correct[rows].mean()),
+                'unknown_rate': float((decided[rows] == m).mean()),
+                'ece': expected_calibration_error(top[rows], top_right[rows], bins)}
+    other = classes == -1
+    accs = [v['accuracy'] for v in per_class.values()]
+    return {
+        'windows': int(known.sum()),
+        'accuracy': float(correct[known].mean()) if known.any() else float('nan'),
+        'balanced_accuracy': float(np.mean(accs)) if accs else float('nan'),
+        'ece': expected_calibration_error(top[known], top_right[known], bins),
+        'per_class': per_class, 'confusion': matrix.tolist(),
+        'other_windows': int(other.sum()),
+        'other_unknown_rate': float((decided[other] == m).mean()) if other.any()
+        else float('nan')}
+
+
+def _windows(recordings, indices, input_frames: int, stride: int):
+    """Return windows (N, T, 24, 3) ending at every `stride`-th frame, and their owners (N,)."""
+    x, _, owner = corpus.step_windows(recordings, indices, input_frames, input_frames, 0, stride)
+    return x, owner
+
+
+def _cap(classes: np.ndarray, cap: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    keep = []
+    for k in np.unique(classes):
+        idx = np.flatnonzero(classes == k)
+        if 0 < cap < len(idx):
+            idx = np.sort(rng.choice(idx, size=cap, replace=False))
+        keep.append(idx)
+    return np.sort(np.concatenate(keep)) if keep else np.zeros(0, np.int64)
+
+
+def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig(),
+        output=None, recordings=None, fps=None) -> Dict[str, Any]:
+    """Train, calibrate and score the classifier on a checkpoint's encoder; write it if asked."""
+    cpu.use_cpu(config.num_threads)
+    ckpt = checkpoint.load(checkpoint_path)
+    if recordings is None:
+        recordings, _, fps = corpus.load_corpus(config.data, config.include_expmap,
+                                                include_other=True)
+    if fps is not None and abs(ckpt.fps - fps) > 1e-6:
+        raise ValueError(f'{ckpt.path}: a model at {ckpt.fps} Hz; the recordings are at '
+                         f'{fps} Hz (set data.fps)')
+    class_names, classes, split = split_corpus(recordings, config)
+    if len(class_names) < 2:
+        raise ValueError(f'only {len(class_names)} classes have {config.min_recordings} '
+                         'recordings outside the test split; lower min_recordings')
+    feats, window_classes = {}, {}
+    for name in SPLITS:
+        used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
+        stride = config.train_stride_frames if name == 'train' else config.eval_stride_frames
+        x, owner = _windows(recordings, used, ckpt.input_frames, stride)
+        feats[name] = layer_features(ckpt.model, x, (config.feature,))[config.feature]
+        window_classes[name] = classes[owner] if len(owner) else np.zeros(0, np.int64)
+    y_tr = window_classes['train']
+    keep = _cap(y_tr[y_tr >= 0], config.max_windows_per_class, config.seed)
+    known_tr = np.flatnonzero(y_tr >= 0)[keep]
+    outliers = feats['train'][y_tr == -1]
+    clf = fit_classifier(feats['train'][known_tr], y_tr[known_tr], len(class_names),
+                         config.hidden_units, config.epochs, config.lr, config.batch_size,
+                         config.seed, config.feature, class_names, outliers,
+                         config.outlier_weight)
+    with torch.no_grad():
+        logits = {name: clf(torch.from_numpy(f)).numpy() if len(f) else
+                  np.zeros((0, len(class_names)), np.float32) for name, f in feats.items()}
+    y_va = window_classes['val']
+    temperature = fit_temperature(logits['val'][y_va >= 0], y_va[y_va >= 0])
+    probs = {name: torch.softmax(torch.from_numpy(v) / temperature, dim=-1).numpy()
+             for name, v in logits.items()}
+    threshold = choose_threshold(probs['val'][y_va == -1].max(axis=1)
+                                 if (y_va == -1).any() else np.zeros(0), config.unknown_target)
+    clf.config = dataclasses.replace(clf.config, temperature=temperature,
+                                     unknown_threshold=threshold)
+    result = {'config': to_dict(config), 'checkpoint': str(ckpt.path),
+              'classes': list(class_names), 'unknown_label': clf.config.unknown_label,
+              'temperature': temperature, 'unknown_threshold': threshold,
+              'recordings': {name: {'known': int(((split == name) & (classes >= 0)).sum()),
+                                    'other': int(((split == name) & (classes == -1)).sum())}
+                             for name in SPLITS},
+              'unsupported': sorted({recordings[i].action for i in range(len(recordings))
+                                     if classes[i] == -2}),
+              'test_recordings': [recordings[i].name for i in range(len(recordings))
+                                  if split[i] == 'test' and classes[i] >= -1]}
+    for name in SPLITS:
+        result[name] = report(probs[name], window_classes[name], class_names, threshold,
+                              config.ece_bins)
+        raw = torch.softmax(torch.from_numpy(logits[name]), dim=-1).numpy()
+        known = window_classes[name] >= 0
+        result[name]['ece_uncalibrated'] = expected_calibration_error(
+            raw[known].max(axis=1), raw[known].argmax(axis=1) == window_classes[name][known],
+            config.ece_bins)
+    if output:
+        summary = {k: result[k] for k in ('classes', 'unknown_label', 'temperature',
+                                          'unknown_threshold')}
+        summary.update({f'{s}_{k}': result[s][k] for s in ('val', 'test')
+                        for k in ('accuracy', 'balanced_accuracy', 'ece',
+                                  'other_unknown_rate')})
+        result['written'] = str(write_classifier(ckpt.path, output, clf, summary,
+                                                 to_dict(config)))
+    return result
+
+
+def write_classifier(source, destination, classifier, summary: Dict[str, Any],
+                     train_config: Dict[str, Any]) -> Path:
+    """Copy checkpoint `source` to `destination` with `classifier` and its description."""
+    blob = checkpoint.read_raw(source)
+    blob['class_names'] = list(classifier.config.class_names)
+    blob['classifier_config'] = checkpoint.plain(to_dict(classifier.config))
+    blob['classifier_state'] = {k: v.detach().cpu().clone()
+                                for k, v in classifier.state_dict().items()}
+    blob['metrics'] = {**(blob.get('metrics') or {}), 'classifier': checkpoint.plain(summary)}
+    blob['extra'] = {**(blob.get('extra') or {}),
+                     'classifier_training': checkpoint.plain(train_config)}
+    return checkpoint.write_raw(blob, destination)
+
+
+def format_table(result: Dict[str, Any]) -> str:
+    """Return the per-class table of the test and validation splits and the confusion matrix."""
+    classes = result['classes']
+    lines = [f"classes {', '.join(classes)} + {result['unknown_label']}; temperature "
+             f"{result['temperature']:.3g}, unknown below {result['unknown_threshold']:.3f}",
+             f"{'split':<5} {'class':<18}{'windows':>8}{'accuracy':>9}{'unknown':>8}"
+             f"{'ECE':>7}"]
+    for name in ('val', 'test'):
+        r = result[name]
+        for cls, v in r['per_class'].items():
+            lines.append(f"{name:<5} {cls:<18}{v['windows']:8d}{100 * v['accuracy']:8.1f}%"
+                         f"{100 * v['unknown_rate']:7.1f}%{v['ece']:7.3f}")
+        lines.append(f"{name:<5} {'all (balanced)':<18}{r['windows']:8d}"
+                     f"{100 * r['accuracy']:8.1f}%{'':8}{r['ece']:7.3f}  balanced "
+                     f"{100 * r['balanced_accuracy']:.1f}%, ECE uncalibrated "
+                     f"{r['ece_uncalibrated']:.3f}")
+        lines.append(f"{name:<5} {'other -> unknown':<18}{r['other_windows']:8d}"
+                     f"{100 * r['other_unknown_rate']:8.1f}%")
+    short = [c[:6] for c in classes] + ['unkn']
+    lines.append('test confusion (rows true, columns published):')
+    lines.append(f"{'':18}" + ''.join(f'{c:>7}' for c in short))
+    for cls, row in zip(classes, result['test']['confusion']):
+        if sum(row):
+            lines.append(f'{cls:<18}' + ''.join(f'{v:7d}' for v in row))
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    """Run `motionte classifier --checkpoint C.pt [--config Y] [--output C2.pt] [--json P]`."""
+    parser = argparse.ArgumentParser(prog='motionte classifier',
+                                     description=__doc__.strip().split('\n')[0])
+    parser.add_argument('--checkpoint', required=True, help='temporal encoder checkpoint')
+    parser.add_argument('--config', help='classifier YAML (config/classifier.yaml)')
+    parser.add_argument('--output', help='write the checkpoint with the new classifier here '
+                        '(may be the input path)')
+    parser.add_argument('--json', help='write the results here')
+    args = parser.parse_args(argv)
+    config = (load_yaml(ClassifierTrainConfig, args.config) if args.config
+              else ClassifierTrainConfig())
+    result = run(args.checkpoint, config, output=args.output)
+    print(format_table(result))
+    if args.json:
+        write_json(args.json, result)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,87 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The label filter: evidence, one update by hand, steadiness and following a change."""
+
+import math
+
+from motionte_ros import label_filter
+from motionte_ros.label_filter import LabelFilter, LabelFilterConfig
+import numpy as np
+import pytest
+
+PERIOD_NS = 16_666_667  # 60 Hz
+T0_NS = 1_000_000_000
+
+
+def test_evidence_appends_the_threshold_so_its_argmax_is_the_raw_label():
+    e = label_filter.evidence(np.array([0.5, 0.3, 0.2]), 0.6)
+    np.testing.assert_allclose(e, [0.5, 0.3, 0.2, 0.6])
+    assert int(np.argmax(e)) == 3  # top 0.5 < 0.6: unknown
+    raw = label_filter.action_label(np.array([0.5, 0.3, 0.2]), ('a', 'b', 'c'), 'unknown', 0.6)
+    assert (raw.label, raw.smoothed, raw.confidence) == ('unknown', False, pytest.approx(0.5))
+    assert raw.labels == ('a', 'b', 'c', 'unknown')
+    np.testing.assert_allclose(raw.raw_probabilities, [0.5, 0.3, 0.2, 0.0])
+    known = label_filter.action_label(np.array([0.7, 0.2, 0.1]), ('a', 'b', 'c'), 'unknown',
+                                      0.6)
+    assert known.label == 'a'
+
+
+def test_one_update_by_hand():
+    config = LabelFilterConfig(switch_rate_hz=0.5, evidence_interval_s=0.1)
+    f = LabelFilter(3, config)
+    first = f.update(np.array([0.6, 0.3, 0.1]), T0_NS)  # uniform prior, whole observation
+    np.testing.assert_allclose(first, [0.6, 0.3, 0.1])
+    dt_s = 0.05
+    second = f.update(np.array([0.2, 0.7, 0.1]), T0_NS + int(dt_s * 1e9))
+    stay = math.exp(-0.5 * dt_s)
+    prior = stay * np.array([0.6, 0.3, 0.1]) + (1 - stay) / 3
+    expected = prior * np.array([0.2, 0.7, 0.1]) ** (dt_s / 0.1)
+    np.testing.assert_allclose(second, expected / expected.sum(), rtol=1e-9)
+
+
+def test_a_brief_flicker_does_not_change_the_label_but_a_lasting_change_does():
+    f = LabelFilter(3)
+    a, b = np.array([0.8, 0.1, 0.1]), np.array([0.1, 0.8, 0.1])
+    stamps = T0_NS + PERIOD_NS * np.arange(600)
+    labels = []
+    for i, stamp in enumerate(stamps):
+        # 3 s of a with a 0.1 s flicker to b at 1.5 s, then 7 s of b.
+        e = b if (90 <= i < 96 or i >= 180) else a
+        labels.append(int(np.argmax(f.update(e, int(stamp)))))
+    assert labels[:180] == [0] * 180  # the flicker is smoothed away
+    switched = labels.index(1, 180)
+    assert (switched - 180) / 60 <= 0.5  # the real change is followed within 0.5 s
+    assert labels[switched:] == [1] * (600 - switched)
+
+
+def test_the_filter_does_not_depend_on_the_forecast_rate():
+    a, b = np.array([0.7, 0.2, 0.1]), np.array([0.2, 0.7, 0.1])
+
+    def switch_time(rate_hz):
+        f = LabelFilter(3)
+        period_ns = int(1e9 / rate_hz)
+        for i in range(int(6 * rate_hz)):
+            t_s = i / rate_hz
+            if np.argmax(f.update(a if t_s < 3 else b, T0_NS + i * period_ns)) == 1:
+                return t_s - 3
+        return None
+    assert switch_time(60) == pytest.approx(switch_time(30), abs=0.05)
+
+
+def test_bad_settings_are_rejected():
+    with pytest.raises(ValueError, match='switch_rate_hz'):
+        LabelFilterConfig(switch_rate_hz=0)
+    with pytest.raises(ValueError, match='evidence_interval_s'):
+        LabelFilterConfig(evidence_interval_s=-1)
