@@ -13,7 +13,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
+r"""
 How steady and how quick the published action label is: raw against smoothed.
 
 Every recording of one split of the classifier's corpus (default: test;

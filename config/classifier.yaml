@@ -15,7 +15,7 @@ epochs: 30
 lr: 0.003
 batch_size: 256
 outlier_weight: 0.5       # 'other' training windows pushed towards a uniform output
-unknown_target: 0.9       # threshold: 90% of the validation 'other' windows become unknown
+unknown_target: 0.95      # threshold: 95% of the validation 'other' windows become unknown
 ece_bins: 15
 seed: 0
 num_threads: 2

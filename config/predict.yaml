@@ -16,6 +16,7 @@
     markers_rate_hz: 15.0         # 0 = no markers; drawn only while ~/markers has a subscriber
     feature_layer: bottleneck     # lower | bottleneck | upper | ... | '' = none
     classify: true                # ~/action (off with a warning if the model has none)
+    smooth_labels: true           # ~/action label of the forward filter over time (else raw)
     uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2
     max_bodies: 10
     stale_timeout_s: 1.0

@@ -65,7 +65,7 @@ class ActionLabel:
 
 
 def evidence(probabilities: np.ndarray, unknown_threshold: float) -> np.ndarray:
-    """Return the filter's evidence (M + 1,): class probabilities (M,) then the threshold."""
+    """Return the evidence (M + 1,) of class probabilities (M,): them, then the threshold."""
     e = np.append(np.asarray(probabilities, dtype=np.float64), unknown_threshold)
     return np.maximum(e, _EVIDENCE_FLOOR)
 

@@ -40,10 +40,10 @@ from typing import Dict, List, Optional, Sequence, Tuple
 from motionte_ros import label_filter
 from motionte_ros import skeleton
 from motionte_ros import trackers
-from motionte_ros.label_filter import LabelFilterConfig
 from motionte_ros.data.preprocess import interpolation_weights
+from motionte_ros.label_filter import LabelFilterConfig
 from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
-from motionte_ros.models.uncertainty import calibration_floor, calibration_scale
+from motionte_ros.models.uncertainty import calibration_scale
 import numpy as np
 import torch
 
@@ -212,10 +212,8 @@ class Predictor:
         self.config = config
         self.checkpoint = checkpoint
         self.model = checkpoint.model.eval()
-        # Per-frame spread scale and floor fitted by `motionte represent calibrate` (None: raw).
+        # Per-frame spread scale fitted by `motionte represent calibrate` (None: raw spread).
         self._spread_scale = calibration_scale(getattr(checkpoint, 'extra', None),
-                                               config.uncertainty_samples)
-        self._spread_floor = calibration_floor(getattr(checkpoint, 'extra', None),
                                                config.uncertainty_samples)
         self.model_name = checkpoint.model_name
         self.fps = float(checkpoint.fps)
@@ -513,8 +511,7 @@ class Predictor:
         spread = None
         if self.config.uncertainty_samples:
             _, spread_m = calibrated_mc_dropout_predict(
-                self.model, x, self.config.uncertainty_samples, self._spread_scale,
-                self._spread_floor)
+                self.model, x, self.config.uncertainty_samples, self._spread_scale)
             # Isotropic per-axis std whose summed variance is the spread's square.
             per_axis = (spread_m / math.sqrt(3.0)).unsqueeze(-1).expand(*spread_m.shape, 3)
             spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)

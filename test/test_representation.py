@@ -280,6 +280,23 @@ def test_coverage_and_fitted_scale_by_hand():
     assert calibration.GAUSSIAN_1SD == pytest.approx(0.6827, abs=1e-4)
 
 
+def test_stated_intervals_of_heavy_tailed_errors_hold_what_they_claim():
+    rng = np.random.default_rng(1)
+    z = np.abs(rng.laplace(scale=3.0, size=(20000, 2, 3)))  # |error| / raw sigma
+    scale = calibration.fit_scale(z)
+    # One scale: 1 sd holds 68.3% but 2 sd far from 95.4% (Laplace: 91.5%).
+    assert calibration.coverage_per_frame(z, 1, scale).mean() == pytest.approx(
+        calibration.GAUSSIAN_1SD, abs=0.01)
+    assert calibration.coverage_per_frame(z, 2, scale).mean() < 0.93
+    k = calibration.fit_multipliers(z / scale.reshape(1, -1, 1), (0.5, 0.9, 0.9545))
+    for p, k_p in k.items():  # the p-interval is +- k_p sigma
+        np.testing.assert_allclose(calibration.coverage_per_frame(z, 1.0, scale * k_p), p,
+                                   atol=0.01)
+    # Laplace: the 95.45% interval is ln(1 / 0.0455) / ln(1 / 0.3173) = 2.69 sd-equivalents.
+    np.testing.assert_allclose(k[0.9545], math.log(1 / 0.0455) / math.log(1 / 0.3173),
+                               rtol=0.03)
+
+
 def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_path):
     config = calibration.CalibrateConfig(num_samples=(4, 16), windows_per_action=0,
                                          batch_size=32, num_threads=1)
@@ -288,21 +305,29 @@ def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_
                              output=out)
     for n in ('4', '16'):
         entry = result['by_samples'][n]
-        # Fitted on the windows it is scored on (other dropout masks): 1-sigma is the target.
-        assert entry['calibrated']['mean_1sd'] == pytest.approx(calibration.GAUSSIAN_1SD,
-                                                                abs=0.03)
+        # Fitted on the windows it is scored on (other dropout masks): each level holds.
+        for stated in entry['stated'].values():
+            assert stated['mean'] == pytest.approx(stated['level'], abs=0.03)
+            assert stated['fit_mean'] == pytest.approx(stated['level'], abs=0.01)
+        assert entry['stated']['0.6827']['multiplier'][80] == pytest.approx(1.0)
         assert 0.0 <= entry['raw']['1sd'][80] <= entry['raw']['2sd'][80] <= 1.0
     loaded = checkpoint.load(out)
     scale = uncertainty.calibration_scale(loaded.extra, 12)  # the closest fitted N is 16
     assert scale.tolist() == pytest.approx(result['calibration']['scale_per_frame']['16'])
     assert uncertainty.calibration_scale(checkpoint.load(tiny).extra, 8) is None
+    k = uncertainty.interval_multipliers(loaded.extra, 12)
+    assert sorted(k) == pytest.approx([0.5, calibration.GAUSSIAN_1SD, 0.9,
+                                       calibration.GAUSSIAN_2SD], abs=1e-4)
+    assert k[0.9].tolist() == pytest.approx(
+        result['calibration']['interval_multipliers']['16']['0.9000'])
+    assert bool((k[0.9] > k[0.5]).all())
     x = torch.from_numpy(windows.inputs[:3])
     torch.manual_seed(5)
     _, raw = uncertainty.mc_dropout_predict(loaded.model, x, 8)
     torch.manual_seed(5)
     _, scaled = uncertainty.calibrated_mc_dropout_predict(loaded.model, x, 8, scale)
     torch.testing.assert_close(scaled, raw * scale[None, :, None])
-    assert 'calibrated' in calibration.format_table(result)
+    assert 'stated 95.4%' in calibration.format_table(result)
 
 
 def test_a_model_observing_fewer_frames_runs_every_experiment_on_the_last_frames(

@@ -19,13 +19,12 @@ N stochastic passes with the model's input dropout switched on (at its
 configured, final probability), run as one batched forward of B x N windows.
 The spread is per frame and joint: the square root of the summed per-axis
 variances, i.e. the RMS Euclidean distance of a sample from the mean
-prediction, in metres.  The calibration (`motionte represent calibrate`)
-turns it into sqrt((s_t * spread) ** 2 + f_t ** 2), a per-frame scale s_t
-and floor f_t (metres) fitted on validation; the published per-axis
-standard deviation is that divided by sqrt(3).
+prediction, in metres.  `motionte represent calibrate` stores a per-frame
+scale of the spread and, per coverage level, the multiple of the published
+sigma = scaled spread / sqrt(3) that holds that share of the truth.
 """
 
-from typing import Mapping, Optional, Tuple
+from typing import Dict, Mapping, Optional, Tuple
 
 import torch
 
@@ -51,13 +50,12 @@ def mc_dropout_predict(model, x: torch.Tensor, num_samples: int
 CALIBRATION_KEY = 'mc_dropout_calibration'
 
 
-def _fitted(extra: Optional[Mapping], key: str, num_samples: int) -> Optional[torch.Tensor]:
+def _fitted(extra: Optional[Mapping], key: str, num_samples: int):
     entry = (extra or {}).get(CALIBRATION_KEY)
     if not entry or not entry.get(key):
         return None
     fitted = {int(n): s for n, s in entry[key].items()}
-    closest = min(fitted, key=lambda n: (abs(n - num_samples), n))
-    return torch.tensor(fitted[closest], dtype=torch.float32)
+    return fitted[min(fitted, key=lambda n: (abs(n - num_samples), n))]
 
 
 def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[torch.Tensor]:
@@ -67,36 +65,33 @@ def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[to
     `extra` is a checkpoint's 'extra' dict; of the scales fitted for several
     N the one for the N closest to `num_samples` is returned.
     """
-    return _fitted(extra, 'scale_per_frame', num_samples)
+    scale = _fitted(extra, 'scale_per_frame', num_samples)
+    return None if scale is None else torch.tensor(scale, dtype=torch.float32)
 
 
-def calibration_floor(extra: Optional[Mapping], num_samples: int) -> Optional[torch.Tensor]:
-    """Return the per-frame spread floor (T_out,) in metres fitted for N passes, or None."""
-    return _fitted(extra, 'floor_m_per_frame', num_samples)
+def interval_multipliers(extra: Optional[Mapping], num_samples: int
+                         ) -> Optional[Dict[float, torch.Tensor]]:
+    """
+    Return {coverage p: k_t (T_out,)}: forecast +- k_t * sigma holds p of the truth.
 
-
-def calibrated_spread(spread_m: torch.Tensor, scale_per_frame=None, floor_m_per_frame=None
-                      ) -> torch.Tensor:
-    """Return sqrt((scale_t * spread) ** 2 + floor_t ** 2) of a spread (B, T_out, J)."""
-    t = spread_m.shape[1]
-    if scale_per_frame is not None:
-        scale = torch.as_tensor(scale_per_frame, dtype=spread_m.dtype)
-        assert scale.shape == (t,), \
-            f'expected a scale per output frame ({t},), got {tuple(scale.shape)}'
-        spread_m = spread_m * scale[None, :, None]
-    if floor_m_per_frame is not None:
-        floor = torch.as_tensor(floor_m_per_frame, dtype=spread_m.dtype)
-        assert floor.shape == (t,), \
-            f'expected a floor per output frame ({t},), got {tuple(floor.shape)}'
-        spread_m = torch.sqrt(spread_m ** 2 + floor[None, :, None] ** 2)
-    return spread_m
+    Fitted on validation with the scale (k = 1 for p = 0.6827); None if none
+    is stored.  sigma is the published per-axis uncertainty.
+    """
+    fitted = _fitted(extra, 'interval_multipliers', num_samples)
+    if fitted is None:
+        return None
+    return {float(p): torch.tensor(k, dtype=torch.float32) for p, k in fitted.items()}
 
 
 @torch.no_grad()
 def calibrated_mc_dropout_predict(model, x: torch.Tensor, num_samples: int,
-                                  scale_per_frame: Optional[torch.Tensor] = None,
-                                  floor_m_per_frame: Optional[torch.Tensor] = None
+                                  scale_per_frame: Optional[torch.Tensor] = None
                                   ) -> Tuple[torch.Tensor, torch.Tensor]:
-    """Return the mean (B, T_out, 24, 3) and the calibrated spread (B, T_out, 24)."""
+    """Return the mean (B, T_out, 24, 3) and the spread (B, T_out, 24) times a per-frame scale."""
     mean, spread_m = mc_dropout_predict(model, x, num_samples)
-    return mean, calibrated_spread(spread_m, scale_per_frame, floor_m_per_frame)
+    if scale_per_frame is not None:
+        scale = torch.as_tensor(scale_per_frame, dtype=spread_m.dtype)
+        assert scale.shape == (spread_m.shape[1],), \
+            f'expected a scale per output frame ({spread_m.shape[1]},), got {tuple(scale.shape)}'
+        spread_m = spread_m * scale[None, :, None]
+    return mean, spread_m

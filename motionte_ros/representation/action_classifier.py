@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 import sys
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Dict, Sequence, Tuple
 
 from motionte_ros import checkpoint, cpu
 from motionte_ros.config import load_yaml, to_dict, write_json
@@ -72,7 +72,7 @@ class ClassifierTrainConfig:
     lr: float = 3e-3
     batch_size: int = 256
     outlier_weight: float = 0.5          # weight of the 'other' windows' uniform target
-    unknown_target: float = 0.9          # share of validation 'other' windows made unknown
+    unknown_target: float = 0.95         # share of validation 'other' windows made unknown
     ece_bins: int = 15                   # equal-width confidence bins of the ECE
     seed: int = 0                        # seeds the split, subsets and the training
     num_threads: int = 2                 # CPU threads
@@ -147,7 +147,7 @@ def choose_threshold(other_top: np.ndarray, target: float) -> float:
 
 def report(probs: np.ndarray, classes: np.ndarray, class_names: Sequence[str],
            threshold: float, bins: int) -> Dict[str, Any]:
-    """Return per-class accuracy, confusion (unknown last) and ECE, and the other's unknown rate."""
+    """Return per-class accuracy, confusion (unknown last), ECE; the other's unknown rate."""
     m = len(class_names)
     decided = decide(probs, threshold) if len(probs) else np.zeros(0, np.int64)
     known = classes >= 0

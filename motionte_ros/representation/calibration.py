@@ -20,14 +20,15 @@ per-axis standard deviation sigma = spread / sqrt(3) of N dropout passes
 (models/uncertainty.py; what predictor.py publishes in MotionForecast).
 Per horizon, the coverage is the fraction of true coordinates of the
 scored joints within 1 and 2 sigma of the forecast, against 68.27% and
-95.45% for a Gaussian.  The calibration turns sigma into
-sqrt((s_t * sigma) ** 2 + g_t ** 2), a per-frame scale s_t and per-axis
-floor g_t fitted on the validation split so that there 68.27% of the
-errors lie within 1 calibrated sigma and 95.45% within 2 ('scale_floor';
-'scale': g_t = 0 and s_t the 68.27% quantile of |error| / sigma).  It is
-stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY, per N:
-s_t and the floor of the spread, sqrt(3) g_t) and reported on the test
-split beside the raw coverage.
+95.45% for a Gaussian.  The calibration is a per-frame scale s_t fitted on
+the validation split so that 68.27% of |error| / sigma lie below s_t (the
+published sigma is s_t times the raw one), and, because the errors have
+heavier tails than a Gaussian, per coverage level p of `levels` the
+per-frame multiple k_p,t of the calibrated sigma below which p of the
+validation errors lie: the stated p-interval is forecast +- k_p,t sigma.
+Both are stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY,
+per N) and the coverage of every stated interval is reported on the test
+split, beside the raw spread's coverage of +-1 and 2 sigma.
 """
 
 import argparse
@@ -53,7 +54,7 @@ class CalibrateConfig:
 
     data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
     fit_split: str = 'val'               # split the per-frame scale is fitted on
-    method: str = 'scale_floor'          # 'scale_floor' (fits 1 and 2 sd) or 'scale' (1 sd)
+    levels: Tuple[float, ...] = (0.5, GAUSSIAN_1SD, 0.9, GAUSSIAN_2SD)  # stated intervals
     test_split: str = 'test'             # split the coverage is reported on
     num_samples: Tuple[int, ...] = (8, 32)  # Monte-Carlo passes N, each calibrated
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
@@ -105,53 +106,10 @@ def coverage_per_frame(z: np.ndarray, k: float, scale_per_frame=None) -> np.ndar
     return inside.reshape(z.shape[0], z.shape[1], -1).mean(axis=(0, 2))
 
 
-def calibrated_sigma(sigma_m: np.ndarray, scale, floor_m=None) -> np.ndarray:
-    """Return sqrt((scale_t * sigma) ** 2 + floor_t ** 2) of raw sigmas (N, T, ...)."""
-    shape = (1, -1) + (1,) * (sigma_m.ndim - 2)
-    out = sigma_m * np.asarray(scale, dtype=np.float64).reshape(shape)
-    if floor_m is not None:
-        out = np.sqrt(out ** 2 + np.asarray(floor_m, dtype=np.float64).reshape(shape) ** 2)
-    return out
-
-
-def fit_scale_and_floor(errors_m: np.ndarray, sigma_m: np.ndarray, floors: int = 24,
-                        iterations: int = 30) -> Tuple[np.ndarray, np.ndarray]:
-    """
-    Return per-frame scales (T,) and per-axis floors (T,) metres fitting 1 and 2 sd.
-
-    Per frame: for each candidate floor (0 and quantiles of the errors) the
-    scale that puts 68.27% of errors within 1 calibrated sigma (bisection),
-    keeping the floor whose 2-sigma coverage is closest to 95.45%.
-    """
-    t_out = errors_m.shape[1]
-    scales, floor_out = np.zeros(t_out), np.zeros(t_out)
-    sig_all = np.broadcast_to(sigma_m, errors_m.shape)
-    for t in range(t_out):
-        e = errors_m[:, t].reshape(-1).astype(np.float64)
-        sg = sig_all[:, t].reshape(-1).astype(np.float64)
-        candidates = np.concatenate([[0.0], np.quantile(e, np.linspace(0.02, 0.6, floors))])
-        best = (np.inf, 0.0, 0.0)
-        for g in candidates:
-            if np.mean(e <= g) > GAUSSIAN_1SD:
-                break  # the floor alone covers more than 1 sd: larger ones even more
-            lo, hi = 0.0, 1.0
-            while np.mean(e <= np.sqrt((hi * sg) ** 2 + g ** 2)) < GAUSSIAN_1SD and hi < 1e6:
-                hi *= 2.0
-            for _ in range(iterations):
-                mid = 0.5 * (lo + hi)
-                inside = np.mean(e <= np.sqrt((mid * sg) ** 2 + g ** 2))
-                lo, hi = (mid, hi) if inside < GAUSSIAN_1SD else (lo, mid)
-            two = np.mean(e <= 2.0 * np.sqrt((hi * sg) ** 2 + g ** 2))
-            if abs(two - GAUSSIAN_2SD) < best[0]:
-                best = (abs(two - GAUSSIAN_2SD), hi, g)
-        scales[t], floor_out[t] = best[1], best[2]
-    return scales, floor_out
-
-
-def coverage(errors_m: np.ndarray, sigma_m: np.ndarray, k: float) -> np.ndarray:
-    """Return the fraction (T,) of errors (N, T, ...) within k sigmas (N, T, ...)."""
-    inside = errors_m <= k * sigma_m
-    return inside.reshape(inside.shape[0], inside.shape[1], -1).mean(axis=(0, 2))
+def fit_multipliers(z: np.ndarray, levels: Sequence[float]) -> Dict[float, np.ndarray]:
+    """Return {p: k (T,)}: the p quantile per frame of calibrated |error| / sigma (N, T, ...)."""
+    flat = np.moveaxis(z, 1, 0).reshape(z.shape[1], -1)  # (T, N * ...)
+    return {float(p): np.quantile(flat, p, axis=1) for p in levels}
 
 
 def fit_scale(z: np.ndarray, target: float = GAUSSIAN_1SD) -> np.ndarray:
@@ -191,37 +149,34 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
     result = {'config': to_dict(config), 'fps': fps, 'checkpoint': str(ckpt.path),
               'fit_windows': int(len(fit_idx)), 'test_windows': int(len(test_idx)),
               'gaussian': {'1sd': GAUSSIAN_1SD, '2sd': GAUSSIAN_2SD}, 'by_samples': {}}
-    if config.method not in ('scale', 'scale_floor'):
-        raise ValueError(f"method must be 'scale' or 'scale_floor', got {config.method!r}")
-    scales, floors = {}, {}
+    scales, multipliers = {}, {}
+    result['levels'] = [float(p) for p in config.levels]
     for n in config.num_samples:
-        e_fit, s_fit = errors_and_sigmas(ckpt.model, fit_windows, fit_idx, n,
-                                         config.batch_size, config.seed)
-        if config.method == 'scale':
-            scale, floor = fit_scale(e_fit / s_fit), np.zeros(e_fit.shape[1])
-        else:
-            scale, floor = fit_scale_and_floor(e_fit, s_fit)
-        e_test, s_test = errors_and_sigmas(ckpt.model, test_windows, test_idx, n,
-                                           config.batch_size, config.seed + 1)
-        entry = {}
-        for label, split_e, split_s in (('raw', e_test, s_test), ('calibrated', e_test, None),
-                                        ('calibrated_fit', e_fit, None)):
-            sig = split_s if label == 'raw' else calibrated_sigma(
-                s_test if split_e is e_test else s_fit, scale, floor)
-            entry[label] = {f'{k}sd': _at_horizons(coverage(split_e, sig, k), fps,
-                                                   config.horizons_ms) for k in (1, 2)}
-            entry[label]['mean_1sd'] = float(coverage(split_e, sig, 1).mean())
-            entry[label]['mean_2sd'] = float(coverage(split_e, sig, 2).mean())
+        z_fit = normalised_errors(ckpt.model, fit_windows, fit_idx, n, config.batch_size,
+                                  config.seed)
+        scale = fit_scale(z_fit)
+        k = fit_multipliers(z_fit / scale.reshape(1, -1, 1, 1), config.levels)
+        z_test = normalised_errors(ckpt.model, test_windows, test_idx, n, config.batch_size,
+                                   config.seed + 1)
+        entry = {'raw': {}, 'stated': {}}
+        for sd in (1, 2):
+            per_frame = coverage_per_frame(z_test, sd)
+            entry['raw'][f'{sd}sd'] = _at_horizons(per_frame, fps, config.horizons_ms)
+            entry['raw'][f'mean_{sd}sd'] = float(per_frame.mean())
+        for p, k_p in k.items():
+            test_cov = coverage_per_frame(z_test, 1.0, scale * k_p)
+            at = _at_horizons(test_cov, fps, config.horizons_ms)
+            entry['stated'][f'{p:.4f}'] = {
+                'level': p, 'coverage': at, 'mean': float(test_cov.mean()),
+                'fit_mean': float(coverage_per_frame(z_fit, 1.0, scale * k_p).mean()),
+                'multiplier': _at_horizons(k_p, fps, config.horizons_ms),
+                'max_deviation': float(max(abs(v - p) for v in at.values()))}
         entry['scale'] = _at_horizons(scale, fps, config.horizons_ms)
-        entry['floor_mm'] = {h: 1000 * v for h, v in
-                             _at_horizons(floor, fps, config.horizons_ms).items()}
         result['by_samples'][str(n)] = entry
         scales[str(n)] = [float(v) for v in scale]
-        # Stored as a floor of the spread (Euclidean): sqrt(3) times the per-axis one.
-        floors[str(n)] = [float(v * math.sqrt(3.0)) for v in floor]
-    result['calibration'] = {'scale_per_frame': scales, 'floor_m_per_frame': floors,
-                             'method': config.method, 'fitted_on': config.fit_split,
-                             'target_1sd': GAUSSIAN_1SD, 'target_2sd': GAUSSIAN_2SD,
+        multipliers[str(n)] = {f'{p:.4f}': [float(v) for v in k_p] for p, k_p in k.items()}
+    result['calibration'] = {'scale_per_frame': scales, 'interval_multipliers': multipliers,
+                             'fitted_on': config.fit_split, 'target_1sd': GAUSSIAN_1SD,
                              'fit_windows': int(len(fit_idx))}
     if output:
         result['written'] = str(write_calibration(ckpt.path, output, result['calibration']))
@@ -229,28 +184,30 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
 
 
 def format_table(result: Dict[str, Any]) -> str:
-    """Return coverage (%) within 1 and 2 sigma per horizon, raw and calibrated."""
+    """Return coverage (%) per horizon: raw +-1 and 2 sigma, and every stated interval."""
     horizons = list(result['config']['horizons_ms'])
     lines = [f"coverage (%) of true coordinates, {result['test_windows']} "
-             f"{result['config']['test_split']} windows (Gaussian: 68.3 / 95.4); "
-             'horizon (ms):',
-             f"{'N':>3s} {'sigma':<12s}{'within':>7s}" + ''.join(f'{h:>7}' for h in horizons)]
+             f"{result['config']['test_split']} windows; horizon (ms):",
+             f"{'N':>3s} {'interval':<20s}" + ''.join(f'{h:>7}' for h in horizons)
+             + '   mean  (fit)']
     for n, entry in result['by_samples'].items():
-        for label in ('raw', 'calibrated'):
-            for k in (1, 2):
-                row = entry[label][f'{k}sd']
-                lines.append(f'{n:>3s} {label:<12s}{k:>5d} sd'
-                             + ''.join(f'{100 * row[h]:7.1f}' for h in horizons))
-        lines.append(f"{n:>3s} {'scale':<12s}{'':>7s}"
+        for sd in (1, 2):
+            row = entry['raw'][f'{sd}sd']
+            lines.append(f"{n:>3s} {f'raw +-{sd} sd':<20s}"
+                         + ''.join(f'{100 * row[h]:7.1f}' for h in horizons)
+                         + f"{100 * entry['raw'][f'mean_{sd}sd']:7.1f}")
+        for stated in entry['stated'].values():
+            row = stated['coverage']
+            label = f"stated {100 * stated['level']:.1f}%"
+            lines.append(f'{n:>3s} {label:<20s}'
+                         + ''.join(f'{100 * row[h]:7.1f}' for h in horizons)
+                         + f"{100 * stated['mean']:7.1f} ({100 * stated['fit_mean']:.1f})")
+        lines.append(f"{n:>3s} {'scale s_t':<20s}"
                      + ''.join(f"{entry['scale'][h]:7.3g}" for h in horizons))
-        lines.append(f"{n:>3s} {'floor (mm)':<12s}{'':>7s}"
-                     + ''.join(f"{entry['floor_mm'][h]:7.1f}" for h in horizons))
-        lines.append(f"{n:>3s} mean over frames: raw {100 * entry['raw']['mean_1sd']:.1f} / "
-                     f"{100 * entry['raw']['mean_2sd']:.1f}, calibrated "
-                     f"{100 * entry['calibrated']['mean_1sd']:.1f} / "
-                     f"{100 * entry['calibrated']['mean_2sd']:.1f}, on the fit split "
-                     f"{100 * entry['calibrated_fit']['mean_1sd']:.1f} / "
-                     f"{100 * entry['calibrated_fit']['mean_2sd']:.1f}")
+        for stated in entry['stated'].values():
+            label = f"k for {100 * stated['level']:.1f}%"
+            lines.append(f'{n:>3s} {label:<20s}'
+                         + ''.join(f"{stated['multiplier'][h]:7.3g}" for h in horizons))
     return '\n'.join(lines)
 
 

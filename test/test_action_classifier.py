@@ -1,0 +1,155 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""`motionte classifier`: split, calibration, unknown threshold, the checkpoint it writes."""
+
+import json
+import math
+import os
+from pathlib import Path
+
+from motionte_ros import checkpoint, skeleton
+from motionte_ros.models.classifier import decide
+from motionte_ros.predictor import Predictor, PredictorConfig
+from motionte_ros.representation import action_classifier as ac
+from motionte_ros.representation import corpus
+import numpy as np
+import pytest
+import torch
+
+FPS = 60.0
+
+
+def _recording(name, label, freq_hz, seed, split='train', frames=240):
+    """Return a synthetic normalised recording whose joints swing at its class's frequency."""
+    style = np.random.default_rng(100 + label)
+    t_s = np.arange(frames)[:, None, None] / FPS
+    amp = style.uniform(0.05, 0.15, size=(1, skeleton.NUM_JOINTS, 3))
+    phase = style.uniform(0, 2 * np.pi, size=(1, skeleton.NUM_JOINTS, 3))
+    rng = np.random.default_rng(seed)
+    motion = (amp * np.sin(2 * np.pi * freq_hz * t_s + phase + rng.uniform(0, 6))).astype(
+        np.float32)
+    motion += 0.01 * rng.normal(size=motion.shape).astype(np.float32)
+    motion[:, 0] = 0.0
+    return corpus.LabelledRecording(name, label, split, motion - motion.mean(axis=0),
+                                    skeleton.rest_pose_m().astype(np.float32))
+
+
+def _corpus():
+    recs = []
+    for label, freq in ((0, 0.5), (1, 1.5), (3, 3.0)):
+        recs += [_recording(f'c{label}_{i}', label, freq, 10 * label + i) for i in range(4)]
+        recs.append(_recording(f'c{label}_test', label, freq, 99 + label, 'test'))
+    recs.append(_recording('lonely', 4, 2.2, 7))  # one recording: not supported
+    recs += [_recording(f'other{i}', -1, 5.0 + i, 50 + i) for i in range(4)]
+    recs.append(_recording('other_test', -1, 6.5, 60, 'test'))
+    return recs
+
+
+def test_ece_temperature_threshold_and_decision_by_hand():
+    conf = np.array([0.9, 0.9, 0.6, 0.6])
+    right = np.array([True, False, True, True])
+    # bins: 0.9 -> |0.5 - 0.9| = 0.4 (2 of 4), 0.6 -> |1.0 - 0.6| = 0.4 (2 of 4)
+    assert ac.expected_calibration_error(conf, right, 10) == pytest.approx(0.4)
+    rng = np.random.default_rng(0)
+    logits = rng.normal(scale=3.0, size=(4000, 4))
+    p = torch.softmax(torch.from_numpy(logits) / 2.0, dim=-1).numpy()
+    labels = np.array([rng.choice(4, p=row) for row in p])
+    assert ac.fit_temperature(logits, labels) == pytest.approx(2.0, rel=0.15)
+    assert ac.choose_threshold(np.array([0.2, 0.4, 0.6, 0.8]), 0.5) == pytest.approx(0.5)
+    assert ac.choose_threshold(np.zeros(0), 0.9) == 0.0
+    probs = np.array([[0.7, 0.2, 0.1], [0.4, 0.35, 0.25]])
+    assert decide(probs, 0.5).tolist() == [0, 3]  # 3: unknown
+
+
+def test_split_keeps_the_test_split_out_and_validates_every_class():
+    recs = _corpus()
+    names, classes, split = ac.split_corpus(recs, ac.ClassifierTrainConfig())
+    assert names == ('walking', 'running', 'dancing')  # cartwheel has one recording
+    by_name = {r.name: (c, s) for r, c, s in zip(recs, classes, split)}
+    assert by_name['lonely'][0] == -2 and by_name['other_test'] == (-1, 'test')
+    for k in range(3):
+        used = {s for c, s in zip(classes, split) if c == k}
+        assert used == {'train', 'val', 'test'}
+    assert {s for c, s in zip(classes, split) if c == -1} == {'train', 'val', 'test'}
+
+
+def test_classifier_is_calibrated_and_written_into_a_self_describing_checkpoint(
+        tiny_checkpoint, tmp_path):
+    config = ac.ClassifierTrainConfig(epochs=40, train_stride_frames=4, eval_stride_frames=4,
+                                      unknown_target=0.8, num_threads=1)
+    out = tmp_path / 'with_classifier.pt'
+    result = ac.run(tiny_checkpoint, config, output=out, recordings=_corpus(), fps=FPS)
+    assert result['classes'] == ['walking', 'running', 'dancing']
+    assert result['val']['other_unknown_rate'] >= 0.8  # the threshold's definition
+    assert result['test']['other_windows'] > 0 and result['temperature'] > 0
+    confusion = np.array(result['test']['confusion'])
+    assert confusion.shape == (3, 4) and confusion.sum() == result['test']['windows']
+    for entry in result['test']['per_class'].values():
+        assert 0.0 <= entry['ece'] <= 1.0 and 0.0 <= entry['accuracy'] <= 1.0
+    assert 'other -> unknown' in ac.format_table(result)
+
+    loaded = checkpoint.load(out)
+    clf = loaded.classifier.config
+    assert loaded.class_names == ('walking', 'running', 'dancing')
+    assert clf.temperature == pytest.approx(result['temperature'])
+    assert clf.unknown_threshold == pytest.approx(result['unknown_threshold'])
+    assert loaded.metrics['classifier']['unknown_label'] == 'unknown'
+    # The encoder is untouched; the Predictor publishes the classes and unknown.
+    source = checkpoint.load(tiny_checkpoint)
+    for a, b in zip(source.model.state_dict().values(), loaded.model.state_dict().values()):
+        torch.testing.assert_close(a, b)
+    predictor = Predictor(loaded, PredictorConfig(classify=True, smooth_labels=False))
+    poses = _corpus()[0].positions_m + skeleton.rest_pose_m()
+    for i, pose in enumerate(poses[:120]):
+        stamp = 10 ** 9 + int(i * 1e9 / FPS)
+        predictor.add_frame('b', stamp, 'world', skeleton.JOINT_NAMES, pose)
+        outs = predictor.step(stamp)
+    (action,) = [o.action for o in outs]
+    assert action.labels == ('walking', 'running', 'dancing', 'unknown')
+    q = action.raw_probabilities[:3]
+    assert action.label == action.labels[int(decide(q[None], clf.unknown_threshold)[0])]
+    # The calibrated probabilities are the softmax of the logits over the temperature.
+    x = torch.from_numpy(np.float32(np.ones((1, loaded.classifier.config.input_units))))
+    with torch.no_grad():
+        expected = torch.softmax(loaded.classifier(x) / clf.temperature, dim=-1)
+    torch.testing.assert_close(loaded.classifier.probabilities(x), expected)
+
+
+def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):
+    recs = [_recording('a', 0, 0.5, 1), _recording('b', 1, 1.5, 2)]
+    with pytest.raises(ValueError, match='min_recordings'):
+        ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(num_threads=1), recordings=recs,
+               fps=FPS)
+    with pytest.raises(ValueError, match='unknown_target'):
+        ac.ClassifierTrainConfig(unknown_target=1.5)
+
+
+def test_the_command_on_the_shared_data(tiny_checkpoint, tmp_path):
+    """`motionte classifier` as the docs show it, with fewer epochs and windows."""
+    root = Path(os.environ.get('MOTIONTE_DATA')
+                or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
+    if not (root / 'cmu' / 'INDEX.tsv').is_file():
+        pytest.skip(f'no shared data at {root}')
+    from motionte_ros import cli
+    yaml_path = tmp_path / 'classifier.yaml'
+    yaml_path.write_text('epochs: 2\ntrain_stride_frames: 20\neval_stride_frames: 20\n'
+                         'num_threads: 1\n')
+    out, report = tmp_path / 'c.pt', tmp_path / 'c.json'
+    assert cli.main(['classifier', '--checkpoint', str(tiny_checkpoint), '--config',
+                     str(yaml_path), '--output', str(out), '--json', str(report)]) == 0
+    result = json.loads(report.read_text())
+    assert 'unknown' not in result['classes'] and len(result['classes']) >= 5
+    assert result['test']['other_windows'] > 0 and math.isfinite(result['temperature'])
+    assert checkpoint.load(out).class_names == tuple(result['classes'])
