@@ -30,7 +30,8 @@ Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
   class followed by those of a recording of another class (one recording
   per class, every ordered pair), as one body without a gap; the delay is
   the time from the change until the label is first the new class ('not
-  followed' when it never is before the clip ends).
+  followed' when it never is before the clip ends); 'recognised' pairs are
+  those where the raw label is the new class in most windows after the change.
 
     . .venv/env.sh && python bench/bench_labels.py --checkpoint models/h_te_cmu.pt \\
         --json out/bench_labels.json
@@ -39,11 +40,11 @@ Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
 import argparse
 import dataclasses
 import sys
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros import checkpoint, cpu, skeleton
 from motionte_ros.config import write_json
-from motionte_ros.label_filter import LabelFilterConfig
+from motionte_ros.label_filter import evidence, LabelFilter, LabelFilterConfig
 from motionte_ros.models.classifier import decide
 from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
 from motionte_ros.representation import corpus
@@ -54,11 +55,14 @@ MAX_CHANGE_DELAY_S = 0.5  # the target: a real change is followed within this
 
 
 def stream_labels(predictor: Predictor, poses_m: np.ndarray, fps: float, body: str
-                  ) -> Tuple[np.ndarray, List[str], List[str]]:
-    """Return the times (N,) s, raw and smoothed labels of every forecast of a stream."""
+                  ) -> Tuple[np.ndarray, List[str], List[str], np.ndarray]:
+    """Return times (N,) s, raw and smoothed labels and raw probabilities (N, M) of a stream.
+
+    Frame i is stamped T0_NS + round(i * period); times are stamps - T0_NS in seconds.
+    """
     period_ns = NS_PER_S / fps
     threshold = predictor.checkpoint.classifier.config.unknown_threshold
-    times, raw, smoothed = [], [], []
+    times, raw, smoothed, probs = [], [], [], []
     for i, pose in enumerate(poses_m):
         stamp = T0_NS + int(round(i * period_ns))
         predictor.add_frame(body, stamp, 'world', skeleton.JOINT_NAMES, pose)
@@ -67,8 +71,21 @@ def stream_labels(predictor: Predictor, poses_m: np.ndarray, fps: float, body: s
             m = len(a.labels) - 1
             raw.append(a.labels[int(decide(a.raw_probabilities[None, :m], threshold)[0])])
             smoothed.append(a.label)
-            times.append(i / fps)
-    return np.array(times), raw, smoothed
+            times.append(stamp)
+            probs.append(a.raw_probabilities[:m])
+    return (np.array(times, dtype=np.int64) - T0_NS) / NS_PER_S, raw, smoothed, np.array(probs)
+
+
+def smooth(times_s: np.ndarray, probs: np.ndarray, labels: Sequence[str], threshold: float,
+           config: LabelFilterConfig) -> List[str]:
+    """Return the labels the Predictor's filter publishes for raw probabilities (N, M)."""
+    f = LabelFilter(probs.shape[1] + 1, config)
+    stamps_ns = T0_NS + np.round(np.asarray(times_s) * NS_PER_S).astype(np.int64)
+    out = []
+    for stamp, q in zip(stamps_ns, probs):
+        f.update(evidence(q, threshold), int(stamp))
+        out.append(labels[f.index])
+    return out
 
 
 def changes(labels: List[str]) -> int:
@@ -111,45 +128,73 @@ def load(split: str, ckpt, data=None):
 
 
 def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
-        data=None) -> Dict:
+        data=None, max_seconds: float = 0.0, sweep: Sequence[LabelFilterConfig] = ()) -> Dict:
     """Replay a split's recordings and two-action clips; return the measurements."""
     recordings, fps = load(split, ckpt, data)
     config = PredictorConfig(classify=True, smooth_labels=True, label_filter=filter_config)
-    singles = []
+    clf = ckpt.classifier.config
+    labels = tuple(ckpt.class_names) + (clf.unknown_label,)
+    frames_max = int(round(max_seconds * fps)) if max_seconds > 0 else None
+    singles, single_streams = [], []
     for name, truth, poses in recordings:
-        times, raw, smoothed = stream_labels(Predictor(ckpt, config), poses, fps, name)
+        times, raw, smoothed, probs = stream_labels(Predictor(ckpt, config),
+                                                    poses[:frames_max], fps, name)
         if not len(times):
             continue
-        duration_s = max(times[-1] - times[0], 1.0 / fps)
-        entry = {'name': name, 'truth': truth, 'duration_s': float(duration_s)}
-        for kind, labels in (('raw', raw), ('smoothed', smoothed)):
-            entry[kind] = {'changes': changes(labels),
-                           'accuracy': float(np.mean([lab == truth for lab in labels]))}
-        singles.append(entry)
+        # The Predictor's filter is label_filter's on the same probabilities.
+        assert smooth(times, probs, labels, clf.unknown_threshold, filter_config) == smoothed
+        singles.append({'name': name, 'truth': truth,
+                        'duration_s': float(max(times[-1] - times[0], 1.0 / fps))})
+        single_streams.append((times, raw, probs))
     # Two-action clips: the longest recording of each class, every ordered pair.
     longest: Dict[str, Tuple[str, np.ndarray]] = {}
     for name, truth, poses in recordings:
-        if truth != ckpt.classifier.config.unknown_label and (
+        if truth != clf.unknown_label and (
                 truth not in longest or len(poses) > len(longest[truth][1])):
             longest[truth] = (name, poses)
     frames = int(round(segment_s * fps))
-    pairs = []
+    pairs, pair_streams = [], []
     for a, (name_a, poses_a) in sorted(longest.items()):
         for b, (name_b, poses_b) in sorted(longest.items()):
             if a == b:
                 continue
             clip = np.concatenate([poses_a[:frames], poses_b[:frames]])
-            change_s = min(frames, len(poses_a)) / fps
-            times, raw, smoothed = stream_labels(Predictor(ckpt, config), clip, fps, 'pair')
-            entry = {'first': name_a, 'second': name_b, 'from': a, 'to': b,
-                     'change_s': change_s}
-            for kind, labels in (('raw', raw), ('smoothed', smoothed)):
-                entry[kind] = {'delay_s': first_time(times, labels, b, change_s),
-                               'changes': changes(labels)}
-            pairs.append(entry)
-    return {'split': split, 'fps': fps, 'filter': dataclasses.asdict(filter_config),
-            'segment_s': segment_s, 'singles': singles, 'pairs': pairs,
-            'summary': summarise(singles, pairs)}
+            times, raw, _, probs = stream_labels(Predictor(ckpt, config), clip, fps, 'pair')
+            pairs.append({'first': name_a, 'second': name_b, 'from': a, 'to': b,
+                          'change_s': min(frames, len(poses_a)) / fps})
+            pair_streams.append((times, raw, probs))
+
+    def score(filter_cfg):
+        out_singles = []
+        for entry, (times, raw, probs) in zip(singles, single_streams):
+            smoothed = smooth(times, probs, labels, clf.unknown_threshold, filter_cfg)
+            e = dict(entry)
+            for kind, lab in (('raw', raw), ('smoothed', smoothed)):
+                e[kind] = {'changes': changes(lab),
+                           'accuracy': float(np.mean([v == e['truth'] for v in lab]))}
+            out_singles.append(e)
+        out_pairs = []
+        for entry, (times, raw, probs) in zip(pairs, pair_streams):
+            smoothed = smooth(times, probs, labels, clf.unknown_threshold, filter_cfg)
+            e = dict(entry)
+            after = [v for t, v in zip(times, raw) if t >= e['change_s']]
+            e['raw_share_after'] = float(np.mean([v == e['to'] for v in after])) if after else 0.0
+            for kind, lab in (('raw', raw), ('smoothed', smoothed)):
+                e[kind] = {'delay_s': first_time(times, lab, e['to'], e['change_s']),
+                           'changes': changes(lab)}
+            out_pairs.append(e)
+        return out_singles, out_pairs
+
+    scored_singles, scored_pairs = score(filter_config)
+    result = {'split': split, 'fps': fps, 'filter': dataclasses.asdict(filter_config),
+              'segment_s': segment_s, 'max_seconds': max_seconds, 'singles': scored_singles,
+              'pairs': scored_pairs, 'summary': summarise(scored_singles, scored_pairs),
+              'sweep': []}
+    for cfg in sweep:
+        s_, p_ = score(cfg)
+        result['sweep'].append({'filter': dataclasses.asdict(cfg),
+                                'summary': summarise(s_, p_)})
+    return result
 
 
 def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
@@ -160,6 +205,8 @@ def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
         per10 = [10.0 * s[kind]['changes'] / s['duration_s'] for s in singles]
         delays = [p[kind]['delay_s'] for p in pairs]
         followed = [d for d in delays if d is not None]
+        # Changes the windows themselves recognise: the new class is most of their labels.
+        clear = [p[kind]['delay_s'] for p in pairs if p['raw_share_after'] >= 0.5]
         out[kind] = {
             'changes_per_10s': 10.0 * sum(s[kind]['changes'] for s in singles) / duration
             if duration else float('nan'),
@@ -170,7 +217,10 @@ def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
             'pairs': len(pairs), 'followed': len(followed),
             'within_0.5s': int(sum(d <= MAX_CHANGE_DELAY_S for d in followed)),
             'median_delay_s': float(np.median(followed)) if followed else float('nan'),
-            'max_delay_s': float(max(followed)) if followed else float('nan')}
+            'max_delay_s': float(max(followed)) if followed else float('nan'),
+            'recognised_pairs': len(clear),
+            'recognised_within_0.5s': int(sum(d is not None and d <= MAX_CHANGE_DELAY_S
+                                              for d in clear))}
     out['clips'] = len(singles)
     out['seconds'] = duration
     return out
@@ -188,13 +238,26 @@ def format_table(result: Dict) -> str:
                      f"{10 * s['smoothed']['changes'] / d:10.1f}"
                      f"{100 * s['raw']['accuracy']:7.1f}%{100 * s['smoothed']['accuracy']:7.1f}%")
     lines.append(f"{'':<18}{'changes/10 s':>13}{'max/clip':>9}{'clips>1':>8}{'accuracy':>9}"
-                 f"{'followed':>9}{'<=0.5 s':>8}{'median s':>9}{'max s':>7}")
+                 f"{'followed':>9}{'<=0.5 s':>8}{'median s':>9}{'max s':>7}"
+                 f"{'recognised <=0.5 s':>19}")
     for kind in ('raw', 'smoothed'):
         v = result['summary'][kind]
         lines.append(f"{kind:<18}{v['changes_per_10s']:13.2f}{v['max_changes_per_10s']:9.2f}"
                      f"{v['clips_over_1_per_10s']:8d}{100 * v['accuracy']:8.1f}%"
                      f"{v['followed']:>5d}/{v['pairs']:<3d}{v['within_0.5s']:8d}"
-                     f"{v['median_delay_s']:9.2f}{v['max_delay_s']:7.2f}")
+                     f"{v['median_delay_s']:9.2f}{v['max_delay_s']:7.2f}"
+                     f"{v['recognised_within_0.5s']:>12d}/{v['recognised_pairs']}")
+    if result['sweep']:
+        lines.append('sweep (smoothed): switch_rate_hz evidence_interval_s hysteresis -> '
+                     'changes/10 s, max/clip, accuracy, followed <= 0.5 s, median delay s')
+        for entry in result['sweep']:
+            v, f = entry['summary']['smoothed'], entry['filter']
+            lines.append(f"  {f['switch_rate_hz']:6.3g} {f['evidence_interval_s']:6.3g} "
+                         f"{f['hysteresis']:5.3g} -> "
+                         f"{v['changes_per_10s']:6.2f} {v['max_changes_per_10s']:6.2f} "
+                         f"{100 * v['accuracy']:6.1f}% {v['within_0.5s']:3d}/{v['pairs']:<3d}"
+                         f"{v['median_delay_s']:6.2f} recognised "
+                         f"{v['recognised_within_0.5s']}/{v['recognised_pairs']}")
     return '\n'.join(lines)
 
 
@@ -210,14 +273,26 @@ def main(argv=None) -> int:
                         default=LabelFilterConfig.evidence_interval_s)
     parser.add_argument('--segment-s', type=float, default=5.0,
                         help='seconds of each recording in a two-action clip')
+    parser.add_argument('--max-seconds', type=float, default=0.0,
+                        help='replay at most this much of each recording (0: all)')
+    parser.add_argument('--sweep-rates-hz', type=float, nargs='*', default=[],
+                        help='also score the filter at these switch rates ...')
+    parser.add_argument('--sweep-intervals-s', type=float, nargs='*', default=[],
+                        help='... and evidence intervals (every combination)')
+    parser.add_argument('--sweep-hysteresis', type=float, nargs='*',
+                        default=[LabelFilterConfig.hysteresis], help='... and hysteresis')
+    parser.add_argument('--hysteresis', type=float, default=LabelFilterConfig.hysteresis)
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(1)
     ckpt = checkpoint.load(args.checkpoint)
     if ckpt.classifier is None:
         raise SystemExit(f'{args.checkpoint}: no action classifier (run motionte classifier)')
+    sweep = [LabelFilterConfig(r, i, h) for r in args.sweep_rates_hz
+             for i in args.sweep_intervals_s for h in args.sweep_hysteresis]
     result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
-                                                     args.evidence_interval_s), args.segment_s)
+                                                     args.evidence_interval_s, args.hysteresis),
+                 args.segment_s, max_seconds=args.max_seconds, sweep=sweep)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))
     if args.json:

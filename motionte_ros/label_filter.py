@@ -23,7 +23,8 @@ prior: over dt seconds it stays with probability exp(-switch_rate_hz * dt)
 and otherwise jumps to a uniformly drawn state.  Each update multiplies the
 predicted belief by e ** w, w = min(1, dt / evidence_interval_s): windows
 closer in time than evidence_interval_s overlap and count as part of one
-observation.  The smoothed label is the argmax of the belief.
+observation.  The smoothed label is the belief's argmax, kept until another
+state's belief is `hysteresis` times its own.
 """
 
 from dataclasses import dataclass
@@ -42,6 +43,7 @@ class LabelFilterConfig:
 
     switch_rate_hz: float = 0.2        # expected label switches per second (the prior)
     evidence_interval_s: float = 0.25  # span of windows that counts as one observation
+    hysteresis: float = 2.0            # the label changes when another's belief is this x its
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
@@ -49,6 +51,8 @@ class LabelFilterConfig:
             raise ValueError(f'switch_rate_hz must be > 0, got {self.switch_rate_hz}')
         if not self.evidence_interval_s > 0:
             raise ValueError(f'evidence_interval_s must be > 0, got {self.evidence_interval_s}')
+        if not self.hysteresis >= 1.0:
+            raise ValueError(f'hysteresis must be >= 1, got {self.hysteresis}')
 
 
 @dataclass(frozen=True)
@@ -78,6 +82,7 @@ class LabelFilter:
         self.config = config
         self.belief = np.full(num_states, 1.0 / num_states)  # (S,)
         self.last_stamp_ns: Optional[int] = None
+        self.index: Optional[int] = None  # the published state
 
     def update(self, evidence_: np.ndarray, stamp_ns: int) -> np.ndarray:
         """Fold one window's evidence (S,) at `stamp_ns` into the belief; return it (S,)."""
@@ -92,13 +97,19 @@ class LabelFilter:
         weight = min(1.0, dt_s / cfg.evidence_interval_s)
         posterior = prior * np.asarray(evidence_, dtype=np.float64) ** weight
         self.belief = posterior / posterior.sum()
+        best = int(np.argmax(self.belief))
+        if self.index is None or self.belief[best] > cfg.hysteresis * self.belief[self.index]:
+            self.index = best
         return self.belief
 
 
 def action_label(probabilities: np.ndarray, class_names: Sequence[str], unknown_label: str,
-                 unknown_threshold: float, belief: Optional[np.ndarray] = None
-                 ) -> ActionLabel:
-    """Return the raw label of calibrated probabilities (M,), or the smoothed one of `belief`."""
+                 unknown_threshold: float, belief: Optional[np.ndarray] = None,
+                 index: Optional[int] = None) -> ActionLabel:
+    """Return the raw label of calibrated probabilities (M,), or the smoothed one of `belief`.
+
+    index: the published state of the filter (default: the belief's argmax).
+    """
     q = np.asarray(probabilities, dtype=np.float32)
     labels = tuple(class_names) + (unknown_label,)
     raw = np.append(q, np.float32(0.0))
@@ -107,6 +118,6 @@ def action_label(probabilities: np.ndarray, class_names: Sequence[str], unknown_
         return ActionLabel(labels[index], float(q.max()), False, labels, raw, raw,
                            float(unknown_threshold))
     belief = np.asarray(belief, dtype=np.float32)
-    index = int(np.argmax(belief))
+    index = int(np.argmax(belief)) if index is None else int(index)
     return ActionLabel(labels[index], float(belief[index]), True, labels, belief, raw,
                        float(unknown_threshold))

@@ -490,14 +490,15 @@ class Predictor:
         clf = self.checkpoint.classifier.config
         out = []
         for body, q in zip(bodies, probs):
-            belief = None
+            belief = index = None
             if self.config.smooth_labels:
                 if body.labels is None:
                     body.labels = label_filter.LabelFilter(len(q) + 1, self.config.label_filter)
                 belief = body.labels.update(label_filter.evidence(q, clf.unknown_threshold),
                                             body.last_stamp_ns)
+                index = body.labels.index
             out.append(label_filter.action_label(q, self.class_names, clf.unknown_label,
-                                                 clf.unknown_threshold, belief))
+                                                 clf.unknown_threshold, belief, index))
         return out
 
     @torch.inference_mode()

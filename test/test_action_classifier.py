@@ -153,3 +153,33 @@ def test_the_command_on_the_shared_data(tiny_checkpoint, tmp_path):
     assert 'unknown' not in result['classes'] and len(result['classes']) >= 5
     assert result['test']['other_windows'] > 0 and math.isfinite(result['temperature'])
     assert checkpoint.load(out).class_names == tuple(result['classes'])
+
+
+def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tmp_path,
+                                                            monkeypatch):
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_labels.py'
+    spec = importlib.util.spec_from_file_location('bench_labels', path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.changes(['a', 'a', 'b', 'b', 'a']) == 2
+    assert bench.first_time(np.array([0.0, 1.0, 2.0]), ['a', 'b', 'b'], 'b', 0.5) == 0.5
+    assert bench.first_time(np.array([0.0, 1.0]), ['a', 'a'], 'b', 0.0) is None
+    out = tmp_path / 'with_classifier.pt'
+    ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(epochs=20, train_stride_frames=4,
+                                                     eval_stride_frames=4, num_threads=1),
+           output=out, recordings=_corpus(), fps=FPS)
+    ckpt = checkpoint.load(out)
+    recs = [(r.name, r.action if r.label >= 0 else 'unknown', r.positions_m + r.mean_pose_m)
+            for r in _corpus() if r.encoder_split == 'test' and r.label in (-1, 0, 1)]
+    monkeypatch.setattr(bench, 'load', lambda split, c, data=None: (recs, FPS))
+    result = bench.run(ckpt, 'test', bench.LabelFilterConfig(), segment_s=2.0)
+    assert [s['name'] for s in result['singles']] == [r[0] for r in recs]
+    assert len(result['pairs']) == 2  # walking -> running and back
+    for kind in ('raw', 'smoothed'):
+        summary = result['summary'][kind]
+        assert 0.0 <= summary['accuracy'] <= 1.0 and summary['pairs'] == 2
+    # The filter never changes the label more often than the windows do.
+    assert (result['summary']['smoothed']['changes_per_10s']
+            <= result['summary']['raw']['changes_per_10s'])
+    assert 'smoothed' in bench.format_table(result)

@@ -65,6 +65,8 @@ CASES = [
     ('represent pictures --checkpoint {bad}/text.pt --out {bad}/pics', 'text.pt'),
     ('represent finetune --checkpoint {bad}/missing.pt', 'missing.pt'),
     ('represent calibrate --checkpoint {bad}/text.pt', 'text.pt'),
+    ('classifier --checkpoint {bad}/text.pt', 'text.pt'),
+    ('classifier --checkpoint {ckpt} --config {bad}/unknown.yaml', 'unknown keys'),
 ]
 
 
@@ -125,7 +127,9 @@ def test_evaluate_on_a_data_root_of_other_subjects(tmp_path, monkeypatch, capsys
     assert code == 2 and len(err) == 1, err
     assert 'no test windows: no subject found is in it' in err[0]
     assert 'Subjects found in' in err[0] and '16 (train: 16; val: none; test: none)' in err[0]
-    assert "test_subjects ['05', '09', '131']" in err[0] and '--test-subjects' in err[0]
+    from motionte_ros.data.dataset import DataConfig  # the configured split, whatever it is
+    assert f'test_subjects {list(DataConfig().test_subjects)}' in err[0]
+    assert '--test-subjects' in err[0]
     # Named as the test subject, it scores (4 s at 60 Hz: 5 windows of 100 + 100 frames).
     out = tmp_path / 'eval.json'
     assert cli.main(base + ['--test-subjects', '16', '--json', str(out)]) == 0

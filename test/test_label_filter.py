@@ -85,3 +85,20 @@ def test_bad_settings_are_rejected():
         LabelFilterConfig(switch_rate_hz=0)
     with pytest.raises(ValueError, match='evidence_interval_s'):
         LabelFilterConfig(evidence_interval_s=-1)
+
+
+def test_hysteresis_keeps_the_label_through_a_near_tie():
+    a, b = np.array([0.52, 0.48, 0.0]), np.array([0.48, 0.52, 0.0])
+    plain, sticky = LabelFilter(3, LabelFilterConfig(hysteresis=1.0)), LabelFilter(3)
+    flips = {id(plain): 0, id(sticky): 0}
+    last = {}
+    for i in range(300):
+        # A neutral first window, then the top class alternates every 0.25 s.
+        e = np.array([0.5, 0.5, 0.0]) if i == 0 else a if ((i + 7) // 15) % 2 == 0 else b
+        for f in (plain, sticky):
+            f.update(e, T0_NS + i * PERIOD_NS)
+            flips[id(f)] += int(id(f) in last and last[id(f)] != f.index)
+            last[id(f)] = f.index
+    assert flips[id(plain)] >= 10 and flips[id(sticky)] == 0
+    with pytest.raises(ValueError, match='hysteresis'):
+        LabelFilterConfig(hysteresis=0.5)
