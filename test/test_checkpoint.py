@@ -21,6 +21,7 @@ import pickle
 from motionte_ros import checkpoint, skeleton
 from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
+from motionte_ros.models import uncertainty
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
 import pytest
 import torch
@@ -158,7 +159,12 @@ def test_shipped_model_describes_itself():
     assert loaded.model_name == 'h_te' and loaded.fps == 60.0
     # The modern recipe observes the last 10 frames (docs/models.md) and predicts 100.
     assert (loaded.input_frames, loaded.output_frames) == (10, 100)
-    assert loaded.classifier is not None and loaded.class_names == CLASS_NAMES
+    # The classifier of `motionte classifier`: classes the data supports, calibrated, unknown.
+    clf = loaded.classifier.config
+    assert set(loaded.class_names) < set(CLASS_NAMES) and clf.class_names == loaded.class_names
+    assert clf.unknown_label == 'unknown' and 0 < clf.unknown_threshold < 1
+    assert clf.temperature > 0 and loaded.metrics['classifier']['test_other_unknown_rate'] >= 0.8
+    assert uncertainty.interval_multipliers(loaded.extra, 8) is not None
     assert path.stat().st_size < 20 * 1024 * 1024
     x = torch.zeros(1, 10, skeleton.NUM_JOINTS, 3)
     assert loaded.model(x).shape == (1, 100, skeleton.NUM_JOINTS, 3)

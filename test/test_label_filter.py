@@ -59,7 +59,8 @@ def test_a_brief_flicker_does_not_change_the_label_but_a_lasting_change_does():
     for i, stamp in enumerate(stamps):
         # 3 s of a with a 0.1 s flicker to b at 1.5 s, then 7 s of b.
         e = b if (90 <= i < 96 or i >= 180) else a
-        labels.append(int(np.argmax(f.update(e, int(stamp)))))
+        f.update(e, int(stamp))
+        labels.append(f.index)
     assert labels[:180] == [0] * 180  # the flicker is smoothed away
     switched = labels.index(1, 180)
     assert (switched - 180) / 60 <= 0.5  # the real change is followed within 0.5 s
@@ -74,7 +75,8 @@ def test_the_filter_does_not_depend_on_the_forecast_rate():
         period_ns = int(1e9 / rate_hz)
         for i in range(int(6 * rate_hz)):
             t_s = i / rate_hz
-            if np.argmax(f.update(a if t_s < 3 else b, T0_NS + i * period_ns)) == 1:
+            f.update(a if t_s < 3 else b, T0_NS + i * period_ns)
+            if f.index == 1:
                 return t_s - 3
         return None
     assert switch_time(60) == pytest.approx(switch_time(30), abs=0.05)
@@ -89,7 +91,8 @@ def test_bad_settings_are_rejected():
 
 def test_hysteresis_keeps_the_label_through_a_near_tie():
     a, b = np.array([0.52, 0.48, 0.0]), np.array([0.48, 0.52, 0.0])
-    plain, sticky = LabelFilter(3, LabelFilterConfig(hysteresis=1.0)), LabelFilter(3)
+    plain = LabelFilter(3, LabelFilterConfig(hysteresis=1.0))
+    sticky = LabelFilter(3, LabelFilterConfig(hysteresis=2.0))
     flips = {id(plain): 0, id(sticky): 0}
     last = {}
     for i in range(300):
