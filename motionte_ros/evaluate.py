@@ -188,7 +188,12 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
 
 
 def load_eval_windows(config: EvalConfig, progress: bool = False):
-    """Return (WindowSet, fps, fingerprint, group names or None, data root and subjects)."""
+    """
+    Return the windows of config.eval_set and what they are.
+
+    (WindowSet, fps, data fingerprint, group names or None, {'data_root',
+    'subjects'} of the split).
+    """
     if config.eval_set not in EVAL_SETS:
         raise ValueError(f'eval_set must be one of {EVAL_SETS}, got {config.eval_set!r}')
     if config.eval_set == 'test':
@@ -279,10 +284,11 @@ def format_table(results: Dict[str, Any]) -> str:
     names = list(results['models'])
     width = max(len(n) for n in names) + 2
     head = f"{'model':<{width}}" + ''.join(f'{h:>8}' for h in horizons)
-    over = 'groups' if results['config'].get('eval_set') == 'everyday' else 'actions'
-    lines = [f"MPJPE (mm), {results['config'].get('eval_set', 'test')} set of the "
-             f"{results['config']['split']} split, average over {over}, "
-             f"{results['windows']} windows at "
+    cfg = results['config']
+    where = (f"{cfg['eval_set']} set of the {cfg.get('split', 'test')} split, "
+             if 'eval_set' in cfg else '')
+    over = 'groups' if cfg.get('eval_set') == 'everyday' else 'actions'
+    lines = [f"MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
     if results.get('data_root'):
         lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
@@ -320,10 +326,6 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     config = load_yaml(EvalConfig, args.config) if args.config else EvalConfig()
     config = with_overrides(config, args)
-    overrides = {k: v for k, v in (('eval_set', args.eval_set), ('split', args.split))
-                 if v is not None}
-    if overrides:
-        config = from_dict(EvalConfig, {**to_dict(config), **overrides})
     results = run(args.checkpoint, config, progress=sys.stderr.isatty())
     print(format_table(results))
     if args.json:
@@ -336,11 +338,14 @@ def main(argv=None) -> int:
 
 
 def with_overrides(config: EvalConfig, args) -> EvalConfig:
-    """Return `config` with --windows-per-action, --data and --test-subjects applied."""
+    """Return `config` with --windows-per-action, --set, --split, --data, --test-subjects."""
     values = to_dict(config)
     data = dict(values['data'])
     if args.windows_per_action is not None:
         values['windows_per_action'] = args.windows_per_action
+    for key in ('eval_set', 'split'):
+        if getattr(args, key, None) is not None:
+            values[key] = getattr(args, key)
     if args.data:
         if not Path(args.data).is_dir():
             raise FileNotFoundError(f'--data {args.data}: no such folder')
