@@ -34,7 +34,7 @@ Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
   those where the raw label is the new class in most windows after the change.
 
     . .venv/env.sh && python bench/bench_labels.py --checkpoint models/h_te_cmu.pt \\
-        --json out/bench_labels.json
+        --data ../shared/data --json out/bench_labels.json
 """
 
 import argparse
@@ -273,6 +273,8 @@ def main(argv=None) -> int:
                         default=LabelFilterConfig.evidence_interval_s)
     parser.add_argument('--segment-s', type=float, default=5.0,
                         help='seconds of each recording in a two-action clip')
+    parser.add_argument('--data', metavar='DIR', default='',
+                        help='data root holding cmu/INDEX.tsv (default: ../shared/data)')
     parser.add_argument('--max-seconds', type=float, default=0.0,
                         help='replay at most this much of each recording (0: all)')
     parser.add_argument('--sweep-rates-hz', type=float, nargs='*', default=[],
@@ -292,7 +294,8 @@ def main(argv=None) -> int:
              for i in args.sweep_intervals_s for h in args.sweep_hysteresis]
     result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
                                                      args.evidence_interval_s, args.hysteresis),
-                 args.segment_s, max_seconds=args.max_seconds, sweep=sweep)
+                 args.segment_s, data={'data_root': args.data} if args.data else None,
+                 max_seconds=args.max_seconds, sweep=sweep)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))
     if args.json:
