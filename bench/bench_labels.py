@@ -56,7 +56,8 @@ MAX_CHANGE_DELAY_S = 0.5  # the target: a real change is followed within this
 
 def stream_labels(predictor: Predictor, poses_m: np.ndarray, fps: float, body: str
                   ) -> Tuple[np.ndarray, List[str], List[str], np.ndarray]:
-    """Return times (N,) s, raw and smoothed labels and raw probabilities (N, M) of a stream.
+    """
+    Return times (N,) s, raw and smoothed labels and raw probabilities (N, M) of a stream.
 
     Frame i is stamped T0_NS + round(i * period); times are stamps - T0_NS in seconds.
     """

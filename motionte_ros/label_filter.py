@@ -71,7 +71,7 @@ class ActionLabel:
 
 
 def evidence(probabilities: np.ndarray, unknown_threshold: float) -> np.ndarray:
-    """Return the evidence (M + 1,) of class probabilities (M,): them, then the threshold."""
+    """Return the filter's input (M + 1,): class probabilities (M,), then the threshold."""
     e = np.append(np.asarray(probabilities, dtype=np.float64), unknown_threshold)
     return np.maximum(e, _EVIDENCE_FLOOR)
 
@@ -108,7 +108,8 @@ class LabelFilter:
 def action_label(probabilities: np.ndarray, class_names: Sequence[str], unknown_label: str,
                  unknown_threshold: float, belief: Optional[np.ndarray] = None,
                  index: Optional[int] = None) -> ActionLabel:
-    """Return the raw label of calibrated probabilities (M,), or the smoothed one of `belief`.
+    """
+    Return the raw label of calibrated probabilities (M,), or the smoothed one of `belief`.
 
     index: the published state of the filter (default: the belief's argmax).
     """

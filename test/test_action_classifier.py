@@ -156,7 +156,7 @@ def test_the_command_on_the_shared_data(tiny_checkpoint, tmp_path):
 
 
 def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tmp_path,
-                                                            monkeypatch):
+                                                             monkeypatch):
     import importlib.util
     path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_labels.py'
     spec = importlib.util.spec_from_file_location('bench_labels', path)
