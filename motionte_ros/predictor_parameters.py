@@ -105,6 +105,8 @@ PARAMETERS: Dict[str, ParameterSpec] = {
                            "'bottleneck', 'upper', ...); empty: none", 64),
     'classify': ParameterSpec(True, 'publish action estimates on ~/action (needs a '
                               'classifier)'),
+    'smooth_labels': ParameterSpec(True, 'publish the label of the forward filter over time '
+                                   '(a switching prior); false: of each window alone'),
     'uncertainty_samples': ParameterSpec(
         0, 'Monte-Carlo dropout passes for the forecast std; 0 = off, else >= 2',
         low=0, high=100),

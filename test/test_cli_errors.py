@@ -65,6 +65,8 @@ CASES = [
     ('represent pictures --checkpoint {bad}/text.pt --out {bad}/pics', 'text.pt'),
     ('represent finetune --checkpoint {bad}/missing.pt', 'missing.pt'),
     ('represent calibrate --checkpoint {bad}/text.pt', 'text.pt'),
+    ('classifier --checkpoint {bad}/text.pt', 'text.pt'),
+    ('classifier --checkpoint {ckpt} --config {bad}/unknown.yaml', 'unknown keys'),
 ]
 
 

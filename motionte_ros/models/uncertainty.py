@@ -19,10 +19,12 @@ N stochastic passes with the model's input dropout switched on (at its
 configured, final probability), run as one batched forward of B x N windows.
 The spread is per frame and joint: the square root of the summed per-axis
 variances, i.e. the RMS Euclidean distance of a sample from the mean
-prediction, in metres.
+prediction, in metres.  `motionte represent calibrate` stores a per-frame
+scale of the spread and, per coverage level, the multiple of the published
+sigma = scaled spread / sqrt(3) that holds that share of the truth.
 """
 
-from typing import Mapping, Optional, Tuple
+from typing import Dict, Mapping, Optional, Tuple
 
 import torch
 
@@ -49,6 +51,14 @@ def mc_dropout_predict(model, x: torch.Tensor, num_samples: int
 CALIBRATION_KEY = 'mc_dropout_calibration'
 
 
+def _fitted(extra: Optional[Mapping], key: str, num_samples: int):
+    entry = (extra or {}).get(CALIBRATION_KEY)
+    if not entry or not entry.get(key):
+        return None
+    fitted = {int(n): s for n, s in entry[key].items()}
+    return fitted[min(fitted, key=lambda n: (abs(n - num_samples), n))]
+
+
 def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[torch.Tensor]:
     """
     Return the per-frame spread scale (T_out,) fitted for N passes, or None if none is stored.
@@ -56,12 +66,22 @@ def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[to
     `extra` is a checkpoint's 'extra' dict; of the scales fitted for several
     N the one for the N closest to `num_samples` is returned.
     """
-    entry = (extra or {}).get(CALIBRATION_KEY)
-    if not entry or not entry.get('scale_per_frame'):
+    scale = _fitted(extra, 'scale_per_frame', num_samples)
+    return None if scale is None else torch.tensor(scale, dtype=torch.float32)
+
+
+def interval_multipliers(extra: Optional[Mapping], num_samples: int
+                         ) -> Optional[Dict[float, torch.Tensor]]:
+    """
+    Return {coverage p: k_t (T_out,)}: forecast +- k_t * sigma holds p of the truth.
+
+    Fitted on validation with the scale (k = 1 for p = 0.6827); None if none
+    is stored.  sigma is the published per-axis uncertainty.
+    """
+    fitted = _fitted(extra, 'interval_multipliers', num_samples)
+    if fitted is None:
         return None
-    fitted = {int(n): s for n, s in entry['scale_per_frame'].items()}
-    closest = min(fitted, key=lambda n: (abs(n - num_samples), n))
-    return torch.tensor(fitted[closest], dtype=torch.float32)
+    return {float(p): torch.tensor(k, dtype=torch.float32) for p, k in fitted.items()}
 
 
 @torch.no_grad()

@@ -21,9 +21,14 @@ per-axis standard deviation sigma = spread / sqrt(3) of N dropout passes
 Per horizon, the coverage is the fraction of true coordinates of the
 scored joints within 1 and 2 sigma of the forecast, against 68.27% and
 95.45% for a Gaussian.  The calibration is a per-frame scale s_t fitted on
-the validation split so that 68.27% of |error| / sigma lie below s_t; it is
-stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY, one scale
-per N) and reported on the test split beside the raw coverage.
+the validation split so that 68.27% of |error| / sigma lie below s_t (the
+published sigma is s_t times the raw one), and, because the errors have
+heavier tails than a Gaussian, per coverage level p of `levels` the
+per-frame multiple k_p,t of the calibrated sigma below which p of the
+validation errors lie: the stated p-interval is forecast +- k_p,t sigma.
+Both are stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY,
+per N) and the coverage of every stated interval is reported on the test
+split, beside the raw spread's coverage of +-1 and 2 sigma.
 """
 
 import argparse
@@ -49,6 +54,7 @@ class CalibrateConfig:
 
     data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
     fit_split: str = 'val'               # split the per-frame scale is fitted on
+    levels: Tuple[float, ...] = (0.5, GAUSSIAN_1SD, 0.9, GAUSSIAN_2SD)  # stated intervals
     test_split: str = 'test'             # split the coverage is reported on
     num_samples: Tuple[int, ...] = (8, 32)  # Monte-Carlo passes N, each calibrated
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
@@ -58,20 +64,28 @@ class CalibrateConfig:
     num_threads: int = 2                 # CPU threads
 
 
-@torch.no_grad()
 def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
                       batch_size: int = 50, seed: int = 0) -> np.ndarray:
-    """
-    Return |truth - forecast| / sigma (N, T_out, J-1, 3) for the scored joints.
+    """Return |truth - forecast| / sigma (N, T_out, J-1, 3) for the scored joints."""
+    errors_m, sigma_m = errors_and_sigmas(model, windows, indices, num_samples, batch_size,
+                                          seed)
+    return errors_m / sigma_m
 
-    The forecast is the deterministic prediction, sigma the per-axis std
-    spread / sqrt(3) of `num_samples` dropout passes; the model sees the last
-    of the windows' frames if it observes fewer.
+
+@torch.no_grad()
+def errors_and_sigmas(model, windows, indices: np.ndarray, num_samples: int,
+                      batch_size: int = 50, seed: int = 0) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return |truth - forecast| (N, T_out, J-1, 3) and raw sigma (N, T_out, J-1, 1), metres.
+
+    For the scored joints.  The forecast is the deterministic prediction,
+    sigma the per-axis std spread / sqrt(3) of `num_samples` dropout passes;
+    the model sees the last of the windows' frames if it observes fewer.
     """
     torch.manual_seed(seed)
     model.eval()
     joints = list(metrics.SCORED_JOINTS)
-    out = []
+    errors, sigmas = [], []
     for i in range(0, len(indices), batch_size):
         x, y = windows.gather(indices[i:i + batch_size])
         x = torch.from_numpy(np.ascontiguousarray(x[:, -model.input_frames:]))
@@ -79,9 +93,9 @@ def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
         forecast = model(x)
         _, spread_m = mc_dropout_predict(model, x, num_samples)  # (B, T, J)
         sigma_m = (spread_m / math.sqrt(3.0)).clamp_min(1e-9).unsqueeze(-1)  # (B, T, J, 1)
-        z = ((y - forecast).abs() / sigma_m)[:, :, joints]
-        out.append(z.numpy().astype(np.float32))
-    return np.concatenate(out)
+        errors.append((y - forecast).abs()[:, :, joints].numpy().astype(np.float32))
+        sigmas.append(sigma_m[:, :, joints].numpy().astype(np.float32))
+    return np.concatenate(errors), np.concatenate(sigmas)
 
 
 def coverage_per_frame(z: np.ndarray, k: float, scale_per_frame=None) -> np.ndarray:
@@ -90,6 +104,12 @@ def coverage_per_frame(z: np.ndarray, k: float, scale_per_frame=None) -> np.ndar
     assert scale.shape == (z.shape[1],), f'expected {z.shape[1]} scales, got {scale.shape}'
     inside = z <= k * scale.reshape((1, -1) + (1,) * (z.ndim - 2))
     return inside.reshape(z.shape[0], z.shape[1], -1).mean(axis=(0, 2))
+
+
+def fit_multipliers(z: np.ndarray, levels: Sequence[float]) -> Dict[float, np.ndarray]:
+    """Return {p: k (T,)}: the p quantile per frame of calibrated |error| / sigma (N, T, ...)."""
+    flat = np.moveaxis(z, 1, 0).reshape(z.shape[1], -1)  # (T, N * ...)
+    return {float(p): np.quantile(flat, p, axis=1) for p in levels}
 
 
 def fit_scale(z: np.ndarray, target: float = GAUSSIAN_1SD) -> np.ndarray:
@@ -102,13 +122,7 @@ def write_calibration(source, destination, calibration: Dict[str, Any]) -> Path:
     """Copy checkpoint `source` to `destination` with the calibration in its 'extra' dict."""
     blob = checkpoint.read_raw(source)
     blob['extra'] = {**(blob.get('extra') or {}), CALIBRATION_KEY: calibration}
-    destination = Path(destination)
-    destination.parent.mkdir(parents=True, exist_ok=True)
-    tmp = destination.with_name(destination.name + '.tmp')
-    torch.save(blob, tmp)
-    tmp.replace(destination)
-    checkpoint.load(destination)  # it still loads
-    return destination
+    return checkpoint.write_raw(blob, destination)
 
 
 def _at_horizons(per_frame: np.ndarray, fps: float, horizons_ms: Sequence[int]) -> Dict:
@@ -135,44 +149,65 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
     result = {'config': to_dict(config), 'fps': fps, 'checkpoint': str(ckpt.path),
               'fit_windows': int(len(fit_idx)), 'test_windows': int(len(test_idx)),
               'gaussian': {'1sd': GAUSSIAN_1SD, '2sd': GAUSSIAN_2SD}, 'by_samples': {}}
-    scales = {}
+    scales, multipliers = {}, {}
+    result['levels'] = [float(p) for p in config.levels]
     for n in config.num_samples:
         z_fit = normalised_errors(ckpt.model, fit_windows, fit_idx, n, config.batch_size,
                                   config.seed)
         scale = fit_scale(z_fit)
+        k = fit_multipliers(z_fit / scale.reshape(1, -1, 1, 1), config.levels)
         z_test = normalised_errors(ckpt.model, test_windows, test_idx, n, config.batch_size,
                                    config.seed + 1)
-        entry = {}
-        for label, s in (('raw', None), ('calibrated', scale)):
-            entry[label] = {f'{k}sd': _at_horizons(coverage_per_frame(z_test, k, s), fps,
-                                                   config.horizons_ms) for k in (1, 2)}
-            entry[label]['mean_1sd'] = float(coverage_per_frame(z_test, 1, s).mean())
-            entry[label]['mean_2sd'] = float(coverage_per_frame(z_test, 2, s).mean())
+        entry = {'raw': {}, 'stated': {}}
+        for sd in (1, 2):
+            per_frame = coverage_per_frame(z_test, sd)
+            entry['raw'][f'{sd}sd'] = _at_horizons(per_frame, fps, config.horizons_ms)
+            entry['raw'][f'mean_{sd}sd'] = float(per_frame.mean())
+        for p, k_p in k.items():
+            test_cov = coverage_per_frame(z_test, 1.0, scale * k_p)
+            at = _at_horizons(test_cov, fps, config.horizons_ms)
+            entry['stated'][f'{p:.4f}'] = {
+                'level': p, 'coverage': at, 'mean': float(test_cov.mean()),
+                'fit_mean': float(coverage_per_frame(z_fit, 1.0, scale * k_p).mean()),
+                'multiplier': _at_horizons(k_p, fps, config.horizons_ms),
+                'max_deviation': float(max(abs(v - p) for v in at.values()))}
         entry['scale'] = _at_horizons(scale, fps, config.horizons_ms)
         result['by_samples'][str(n)] = entry
         scales[str(n)] = [float(v) for v in scale]
-    result['calibration'] = {'scale_per_frame': scales, 'fitted_on': config.fit_split,
-                             'target_1sd': GAUSSIAN_1SD, 'fit_windows': int(len(fit_idx))}
+        multipliers[str(n)] = {f'{p:.4f}': [float(v) for v in k_p] for p, k_p in k.items()}
+    result['calibration'] = {'scale_per_frame': scales, 'interval_multipliers': multipliers,
+                             'fitted_on': config.fit_split, 'target_1sd': GAUSSIAN_1SD,
+                             'fit_windows': int(len(fit_idx))}
     if output:
         result['written'] = str(write_calibration(ckpt.path, output, result['calibration']))
     return result
 
 
 def format_table(result: Dict[str, Any]) -> str:
-    """Return coverage (%) within 1 and 2 sigma per horizon, raw and calibrated."""
+    """Return coverage (%) per horizon: raw +-1 and 2 sigma, and every stated interval."""
     horizons = list(result['config']['horizons_ms'])
     lines = [f"coverage (%) of true coordinates, {result['test_windows']} "
-             f"{result['config']['test_split']} windows (Gaussian: 68.3 / 95.4); "
-             'horizon (ms):',
-             f"{'N':>3s} {'sigma':<12s}{'within':>7s}" + ''.join(f'{h:>7}' for h in horizons)]
+             f"{result['config']['test_split']} windows; horizon (ms):",
+             f"{'N':>3s} {'interval':<20s}" + ''.join(f'{h:>7}' for h in horizons)
+             + '   mean  (fit)']
     for n, entry in result['by_samples'].items():
-        for label in ('raw', 'calibrated'):
-            for k in (1, 2):
-                row = entry[label][f'{k}sd']
-                lines.append(f'{n:>3s} {label:<12s}{k:>5d} sd'
-                             + ''.join(f'{100 * row[h]:7.1f}' for h in horizons))
-        lines.append(f"{n:>3s} {'scale':<12s}{'':>7s}"
+        for sd in (1, 2):
+            row = entry['raw'][f'{sd}sd']
+            lines.append(f"{n:>3s} {f'raw +-{sd} sd':<20s}"
+                         + ''.join(f'{100 * row[h]:7.1f}' for h in horizons)
+                         + f"{100 * entry['raw'][f'mean_{sd}sd']:7.1f}")
+        for stated in entry['stated'].values():
+            row = stated['coverage']
+            label = f"stated {100 * stated['level']:.1f}%"
+            lines.append(f'{n:>3s} {label:<20s}'
+                         + ''.join(f'{100 * row[h]:7.1f}' for h in horizons)
+                         + f"{100 * stated['mean']:7.1f} ({100 * stated['fit_mean']:.1f})")
+        lines.append(f"{n:>3s} {'scale s_t':<20s}"
                      + ''.join(f"{entry['scale'][h]:7.3g}" for h in horizons))
+        for stated in entry['stated'].values():
+            label = f"k for {100 * stated['level']:.1f}%"
+            lines.append(f'{n:>3s} {label:<20s}'
+                         + ''.join(f"{stated['multiplier'][h]:7.3g}" for h in horizons))
     return '\n'.join(lines)
 
 

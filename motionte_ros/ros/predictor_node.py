@@ -187,7 +187,8 @@ class PredictorNode(LifecycleNode):
             max_gap_s=p['max_gap_s'], warmup=p['warmup'],
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
-            classify=p['classify'], uncertainty_samples=p['uncertainty_samples'],
+            classify=p['classify'], smooth_labels=p['smooth_labels'],
+            uncertainty_samples=p['uncertainty_samples'],
             joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         self._transforms = self._transform_source(p)
@@ -560,10 +561,9 @@ class PredictorNode(LifecycleNode):
             for layer, values in out.features.items():
                 self._features_pub.publish(conv.features_to_msg(
                     out.stamp_ns, out.frame_id, out.body_id, layer, values))
-            if out.action_probabilities is not None:
+            if out.action is not None:
                 self._action_pub.publish(conv.action_to_msg(
-                    out.stamp_ns, out.frame_id, out.body_id, self.predictor.class_names,
-                    out.action_probabilities))
+                    out.stamp_ns, out.frame_id, out.body_id, out.action))
             self._markers_due[out.body_id] = out
 
     def _publish_markers(self, out):
