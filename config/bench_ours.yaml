@@ -7,7 +7,7 @@ data:
   input_frames: 100
   output_frames: 100
   stride_frames: 10       # candidate test windows every 10 frames
-split: test               # subjects 05, 09, 131 (never seen in training)
+split: test               # the test subjects of config/data.yaml (never seen in training)
 horizons_ms: [80, 160, 320, 400, 560, 1000]
 windows_per_action: 500   # seeded (seed 0) windows per action at most
 seed: 0

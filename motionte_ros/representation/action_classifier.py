@@ -48,7 +48,7 @@ from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
 from motionte_ros.models.classifier import decide, fit_classifier
 from motionte_ros.representation import corpus
-from motionte_ros.representation.classification import layer_features
+from motionte_ros.representation.classification import cap_per_class, layer_features
 import numpy as np
 import torch
 
@@ -184,17 +184,6 @@ def _windows(recordings, indices, input_frames: int, stride: int):
     return x, owner
 
 
-def _cap(classes: np.ndarray, cap: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    keep = []
-    for k in np.unique(classes):
-        idx = np.flatnonzero(classes == k)
-        if 0 < cap < len(idx):
-            idx = np.sort(rng.choice(idx, size=cap, replace=False))
-        keep.append(idx)
-    return np.sort(np.concatenate(keep)) if keep else np.zeros(0, np.int64)
-
-
 def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig(),
         output=None, recordings=None, fps=None) -> Dict[str, Any]:
     """Train, calibrate and score the classifier on a checkpoint's encoder; write it if asked."""
@@ -218,7 +207,7 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
         feats[name] = layer_features(ckpt.model, x, (config.feature,))[config.feature]
         window_classes[name] = classes[owner] if len(owner) else np.zeros(0, np.int64)
     y_tr = window_classes['train']
-    keep = _cap(y_tr[y_tr >= 0], config.max_windows_per_class, config.seed)
+    keep = cap_per_class(y_tr[y_tr >= 0], config.max_windows_per_class, config.seed)
     known_tr = np.flatnonzero(y_tr >= 0)[keep]
     outliers = feats['train'][y_tr == -1]
     clf = fit_classifier(feats['train'][known_tr], y_tr[known_tr], len(class_names),

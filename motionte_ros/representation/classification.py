@@ -147,7 +147,8 @@ def plot_confusion(matrix: np.ndarray, class_names: Sequence[str], path, title: 
     return path
 
 
-def _cap_per_class(labels: np.ndarray, cap: int, seed: int) -> np.ndarray:
+def cap_per_class(labels: np.ndarray, cap: int, seed: int) -> np.ndarray:
+    """Return sorted indices keeping at most `cap` seeded random items of each label."""
     rng = np.random.default_rng(seed)
     keep = []
     for label in np.unique(labels):
@@ -194,7 +195,7 @@ def run(checkpoint_paths: Sequence, config: ClassifyConfig = ClassifyConfig(),
     x_tr, y_tr, _ = corpus.step_windows(recordings, train_idx, input_frames,
                                         config.min_history_frames, 0,
                                         config.train_stride_frames)
-    keep = _cap_per_class(y_tr, config.max_train_steps_per_class, config.seed)
+    keep = cap_per_class(y_tr, config.max_train_steps_per_class, config.seed)
     x_tr, y_tr = x_tr[keep], y_tr[keep]
     x_te, y_te, owner = corpus.step_windows(
         recordings, test_idx, input_frames, config.min_history_frames,
