@@ -77,13 +77,14 @@ finetune_limb_dropout:          # --section finetune_limb_dropout: every action,
 
 calibrate:                      # MC-dropout coverage: motionte represent calibrate --output C.pt
   data: {stride_frames: 2}      # val (subject 35) has 34 windows at the default stride 10
-  fit_split: val
+  fit_sources: [val, expmap]    # pooled fit: the val split and the usable exp-map files
+  spread_model: roughness       # sigma also scales with the observed motion's roughness
   test_split: test
   num_samples: [8, 32]
   windows_per_action: 200
   seed: 0
   batch_size: 50
-  num_threads: 2
+  num_threads: 1
 
 finetune_all:                   # --section finetune_all: the control for limb dropout (same training, none dropped)
   data: {}

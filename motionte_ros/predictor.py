@@ -42,8 +42,7 @@ from motionte_ros import skeleton
 from motionte_ros import trackers
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.label_filter import LabelFilterConfig
-from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
-from motionte_ros.models.uncertainty import calibration_scale
+from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 import numpy as np
 import torch
 
@@ -227,9 +226,9 @@ class Predictor:
         self.config = config
         self.checkpoint = checkpoint
         self.model = checkpoint.model.eval()
-        # Per-frame spread scale fitted by `motionte represent calibrate` (None: raw spread).
-        self._spread_scale = calibration_scale(getattr(checkpoint, 'extra', None),
-                                               config.uncertainty_samples)
+        # Spread calibration fitted by `motionte represent calibrate` (None: raw spread).
+        self._spread_calibration = spread_calibration(getattr(checkpoint, 'extra', None),
+                                                      config.uncertainty_samples)
         self.model_name = checkpoint.model_name
         self.fps = float(checkpoint.fps)
         self.input_frames = int(checkpoint.input_frames)
@@ -596,10 +595,10 @@ class Predictor:
             out = self.model(x)
         spread = None
         if self.config.uncertainty_samples:
-            _, spread_m = calibrated_mc_dropout_predict(
-                self.model, x, self.config.uncertainty_samples, self._spread_scale)
-            # Isotropic per-axis std whose summed variance is the spread's square.
-            per_axis = (spread_m / math.sqrt(3.0)).unsqueeze(-1).expand(*spread_m.shape, 3)
+            _, sigma_m = calibrated_sigma(self.model, x, self.config.uncertainty_samples,
+                                          self._spread_calibration)
+            # Isotropic per-axis std (B, K, 24), the same on every axis.
+            per_axis = sigma_m.unsqueeze(-1).expand(*sigma_m.shape, 3)
             spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)
         return out.numpy(), feats, spread
 

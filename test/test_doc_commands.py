@@ -44,7 +44,7 @@ SMALL = {'epochs': 1, 'max_train_steps_per_class': 20, 'dsae_max_clips': 200,
          'time_budget_s': 30, 'max_train_windows': 200, 'windows_per_action': 20,
          'num_samples': [2, 4], 'include_expmap': False, 'classifier_epochs': 1,
          'test_seconds': 2.0, 'cross_windows_per_action': 4, 'windows_per_subaction': 8,
-         'batch_size': 16}
+         'batch_size': 16, 'fit_sources': ['val']}  # the small data root has no exp-map files
 # (subject, description) of the written data root: train 02, validation 35, test 05.
 TRIALS = [('02', 'walk'), ('02', 'walk'), ('02', 'run/jog'), ('02', 'run/jog'),
           ('02', 'jump'), ('02', 'jump'), ('02', 'dance'), ('02', 'dance'),

@@ -250,6 +250,31 @@ def test_features_actions_and_uncertainty(loaded):
     np.testing.assert_allclose(out.forecast_m, _direct(loaded.model, window), atol=1e-5)
 
 
+def test_published_uncertainty_is_the_stored_calibration_applied_to_the_input(loaded):
+    from motionte_ros.models import uncertainty
+    stamps = _grid_ns(100)
+    window = _motion((stamps - T0_NS) / 1e9, seed=5)
+    scale = np.linspace(2.0, 4.0, loaded.output_frames)
+    extra = {uncertainty.CALIBRATION_KEY: {
+        'scale_per_frame': {'8': scale.tolist()}, 'fps': FPS,
+        'roughness': {'exponent': {'8': 0.5}, 'reference_per_s': {'8': 10.0},
+                      'acceleration_floor_m_s2': 0.1, 'speed_floor_m_s': 0.02}}}
+    calibrated = dataclasses.replace(loaded, extra=extra)
+    predictor = Predictor(calibrated, PredictorConfig(warmup='wait', uncertainty_samples=8))
+    _feed(predictor, window, stamps)
+    torch.manual_seed(11)
+    (out,) = predictor.step(int(stamps[-1]))
+    x = torch.from_numpy(normalize(window)[0][None].astype(np.float32))
+    torch.manual_seed(11)
+    _, spread_m = uncertainty.mc_dropout_predict(loaded.model, x, 8)
+    # sigma = s_t * spread / sqrt(3) * (r / 10 per s) ** 0.5, the same on every axis.
+    r = float(uncertainty.input_roughness_per_s(x.numpy(), FPS)[0])
+    expected = spread_m[0].numpy() / np.sqrt(3) * scale[:, None] * (r / 10.0) ** 0.5
+    for axis in range(3):
+        np.testing.assert_allclose(out.uncertainty_m[..., axis], expected, rtol=1e-3,
+                                   atol=1e-6)
+
+
 def test_config_that_does_not_fit_the_checkpoint_is_rejected(loaded):
     with pytest.raises(ValueError, match='no layers'):
         Predictor(loaded, PredictorConfig(feature_layers=('nope',)))

@@ -297,11 +297,78 @@ def test_stated_intervals_of_heavy_tailed_errors_hold_what_they_claim():
                                rtol=0.03)
 
 
+def test_roughness_of_observed_windows_by_hand():
+    t = np.arange(5, dtype=np.float32)[None, :, None, None]
+    steady = np.zeros((2, 5, 24, 3), np.float32)
+    steady[0, :, :, 0] = 0.01 * t[0, :, :, 0]          # 0.6 m/s, no acceleration
+    steady[1, :, 1, 0] = 0.01 * t[0, :, 0, 0] ** 2      # one joint accelerates
+    r = uncertainty.input_roughness_per_s(steady, FPS)
+    speed_1 = np.mean([0.01 * (2 * k + 1) for k in range(4)]) * FPS / 24
+    accel_1 = 0.02 * FPS ** 2 / 24
+    np.testing.assert_allclose(r, [(0.1 + 0) / (0.6 + 0.02),
+                                   (0.1 + accel_1) / (speed_1 + 0.02)], rtol=1e-5)
+    # The torch and numpy forms agree; fewer than 3 frames have no acceleration.
+    np.testing.assert_allclose(uncertainty.input_roughness_per_s(torch.from_numpy(steady),
+                                                                 FPS).numpy(), r, rtol=1e-6)
+    with pytest.raises(ValueError, match='T_in >= 3'):
+        uncertainty.input_roughness_per_s(steady[:, :2], FPS)
+
+
+def test_roughness_exponent_recovers_a_power_law_and_levels_it():
+    rng = np.random.default_rng(2)
+    rough = np.exp(rng.uniform(np.log(5.0), np.log(50.0), size=3000))
+    z = np.abs(rng.laplace(size=(3000, 2, 3))) * (rough ** 0.5)[:, None, None]
+    gamma, reference = calibration.fit_roughness_exponent(z, rough)
+    assert gamma == pytest.approx(0.5, abs=0.05)
+    assert reference == pytest.approx(np.median(rough))
+    errors, sigmas = z[..., None], np.ones((3000, 2, 3, 1))
+    levels = (0.5, calibration.GAUSSIAN_1SD, 0.9)
+    per_frame = calibration.fit_spread(errors, sigmas, rough, 'per_frame', levels)
+    rough_fit = calibration.fit_spread(errors, sigmas, rough, 'roughness', levels)
+    assert per_frame['exponent'] == 0.0 and rough_fit['exponent'] == pytest.approx(gamma)
+    # Both hold every level on the whole set; only the roughness model holds it on the
+    # roughest third, whose errors a per-frame scale cannot widen for.
+    rough_third = rough > np.quantile(rough, 2 / 3)
+    for fitted in (per_frame, rough_fit):
+        whole = calibration.stated_coverage(errors, sigmas, rough, fitted)
+        third = calibration.stated_coverage(errors[rough_third], sigmas[rough_third],
+                                            rough[rough_third], fitted)
+        for p in levels:
+            assert whole[p].mean() == pytest.approx(p, abs=0.01)
+            if fitted is per_frame:
+                assert third[p].mean() < p - 0.05
+            else:
+                assert third[p].mean() == pytest.approx(p, abs=0.04)
+
+
+def test_calibrate_config_rejects_a_fit_on_the_test_split_and_unknown_models():
+    with pytest.raises(ValueError, match='test split'):
+        calibration.CalibrateConfig(fit_sources=('val', 'test'))
+    with pytest.raises(ValueError, match='spread_model'):
+        calibration.CalibrateConfig(spread_model='gaussian')
+
+
+def test_expmap_fit_windows_leave_out_copies_and_test_actions():
+    root = shared_data()
+    from motionte_ros.data.dataset import build_dataset, DataConfig
+    from motionte_ros.config import from_dict
+    data = {'data_root': str(root), 'stride_frames': 2}
+    ds = build_dataset(from_dict(DataConfig, {**data, 'short_trials': 'keep'}, where='data'))
+    test_actions = {labels.class_index(r.action) for r in ds.recordings if r.split == 'test'}
+    w = calibration.expmap_windows(data)
+    # walking (02_01, 05_01 are in it), running and jumping could be a test subject's.
+    assert len(w) > 1000 and not set(np.unique(w.labels).tolist()) & test_actions
+    assert set(np.unique(w.labels).tolist()) == {
+        labels.class_index(a) for a in ('basketball', 'basketball_signal',
+                                        'directing_traffic', 'soccer', 'washwindow')}
+
+
 def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_path):
     config = calibration.CalibrateConfig(num_samples=(4, 16), windows_per_action=0,
                                          batch_size=32, num_threads=1)
     out = tmp_path / 'calibrated.pt'
-    result = calibration.run(tiny, config, fit_windows=windows, test_windows=windows, fps=FPS,
+    halves = {'a': windows, 'b': windows}  # two fit sources: the transfer is reported too
+    result = calibration.run(tiny, config, fit_windows=halves, test_windows=windows, fps=FPS,
                              output=out)
     for n in ('4', '16'):
         entry = result['by_samples'][n]
@@ -311,23 +378,38 @@ def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_
             assert stated['fit_mean'] == pytest.approx(stated['level'], abs=0.01)
         assert entry['stated']['0.6827']['multiplier'][80] == pytest.approx(1.0)
         assert 0.0 <= entry['raw']['1sd'][80] <= entry['raw']['2sd'][80] <= 1.0
+        transfer = result['transfer'][n]
+        assert set(transfer) == set(calibration.SPREAD_MODELS)
+        assert set(transfer['roughness']) == {'a->b', 'b->a', 'held-out actions'}
+        assert transfer['roughness']['held-out actions']['max_deviation'] >= 0.0
     loaded = checkpoint.load(out)
+    stored = loaded.extra[uncertainty.CALIBRATION_KEY]
+    assert stored['fitted_on'] == ['a', 'b'] and stored['spread_model'] == 'roughness'
     scale = uncertainty.calibration_scale(loaded.extra, 12)  # the closest fitted N is 16
-    assert scale.tolist() == pytest.approx(result['calibration']['scale_per_frame']['16'])
+    assert scale.tolist() == pytest.approx(stored['scale_per_frame']['16'])
     assert uncertainty.calibration_scale(checkpoint.load(tiny).extra, 8) is None
+    assert uncertainty.spread_calibration(checkpoint.load(tiny).extra, 8) is None
     k = uncertainty.interval_multipliers(loaded.extra, 12)
     assert sorted(k) == pytest.approx([0.5, calibration.GAUSSIAN_1SD, 0.9,
                                        calibration.GAUSSIAN_2SD], abs=1e-4)
-    assert k[0.9].tolist() == pytest.approx(
-        result['calibration']['interval_multipliers']['16']['0.9000'])
+    assert k[0.9].tolist() == pytest.approx(stored['interval_multipliers']['16']['0.9000'])
     assert bool((k[0.9] > k[0.5]).all())
+    # At run time: sigma = s_t * spread / sqrt(3) * (r / r_ref) ** gamma, by hand.
+    fitted = uncertainty.spread_calibration(loaded.extra, 12)
+    gamma = stored['roughness']['exponent']['16']
+    assert fitted.roughness_exponent == pytest.approx(gamma) and gamma != 0.0
     x = torch.from_numpy(windows.inputs[:3])
     torch.manual_seed(5)
     _, raw = uncertainty.mc_dropout_predict(loaded.model, x, 8)
     torch.manual_seed(5)
-    _, scaled = uncertainty.calibrated_mc_dropout_predict(loaded.model, x, 8, scale)
-    torch.testing.assert_close(scaled, raw * scale[None, :, None])
-    assert 'stated 95.4%' in calibration.format_table(result)
+    _, sigma = uncertainty.calibrated_sigma(loaded.model, x, 8, fitted)
+    r = uncertainty.input_roughness_per_s(windows.inputs[:3], FPS)
+    factor = (r / stored['roughness']['reference_per_s']['16']) ** gamma
+    expected = raw / math.sqrt(3) * scale[None, :, None] * torch.from_numpy(
+        factor.astype(np.float32))[:, None, None]
+    torch.testing.assert_close(sigma, expected)
+    table = calibration.format_table(result)
+    assert 'stated 95.4%' in table and 'roughness exponent' in table and 'a->b' in table
 
 
 def test_a_model_observing_fewer_frames_runs_every_experiment_on_the_last_frames(

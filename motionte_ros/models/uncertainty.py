@@ -19,11 +19,14 @@ N stochastic passes with the model's input dropout switched on (at its
 configured, final probability), run as one batched forward of B x N windows.
 The spread is per frame and joint: the square root of the summed per-axis
 variances, i.e. the RMS Euclidean distance of a sample from the mean
-prediction, in metres.  `motionte represent calibrate` stores a per-frame
-scale of the spread and, per coverage level, the multiple of the published
-sigma = scaled spread / sqrt(3) that holds that share of the truth.
+prediction, in metres.  `motionte represent calibrate` stores how the
+published per-axis sigma follows from it (SpreadCalibration: a per-frame
+scale and a power of the observed motion's roughness) and, per coverage
+level, the multiple of sigma that holds that share of the truth.
 """
 
+from dataclasses import dataclass
+import math
 from typing import Dict, Mapping, Optional, Tuple
 
 import torch
@@ -46,26 +49,113 @@ def mc_dropout_predict(model, x: torch.Tensor, num_samples: int
     return mean, spread_m
 
 
-# Key of the fitted spread scale in a checkpoint's 'extra' dict
+# Key of the fitted calibration in a checkpoint's 'extra' dict
 # (representation/calibration.py writes it; `motionte represent calibrate`).
 CALIBRATION_KEY = 'mc_dropout_calibration'
+# Floors of the roughness' acceleration and speed, so a still body has a finite one.
+ACCELERATION_FLOOR_M_S2 = 0.1
+SPEED_FLOOR_M_S = 0.02
+
+
+def input_roughness_per_s(x, fps: float, acceleration_floor_m_s2: float = ACCELERATION_FLOOR_M_S2,
+                          speed_floor_m_s: float = SPEED_FLOOR_M_S):
+    """
+    Return the roughness (B,) of observed windows x (B, T_in, J, 3), metres: 1/s.
+
+    (mean |second difference| * fps^2 + acceleration floor) / (mean |first
+    difference| * fps + speed floor), means over all frames and joints: how
+    much the motion changes direction or pace for its speed.  Works on
+    torch tensors and numpy arrays alike.
+    """
+    if not (x.ndim == 4 and x.shape[1] >= 3 and x.shape[-1] == 3):
+        raise ValueError(f'expected (B, T_in >= 3, J, 3) windows, got {tuple(x.shape)}')
+    velocity = x[:, 1:] - x[:, :-1]
+    acceleration = velocity[:, 1:] - velocity[:, :-1]
+    speed_m_s = (velocity ** 2).sum(-1) ** 0.5  # (B, T_in - 1, J)
+    accel_m_s2 = (acceleration ** 2).sum(-1) ** 0.5  # (B, T_in - 2, J)
+    speed_m_s = speed_m_s.reshape(speed_m_s.shape[0], -1).mean(1) * fps
+    accel_m_s2 = accel_m_s2.reshape(accel_m_s2.shape[0], -1).mean(1) * fps ** 2
+    return (accel_m_s2 + acceleration_floor_m_s2) / (speed_m_s + speed_floor_m_s)
+
+
+def roughness_factor(roughness_per_s, exponent: float, reference_per_s: float):
+    """Return the spread factor (roughness / reference) ** exponent (B,) (numpy or torch)."""
+    return (roughness_per_s / reference_per_s) ** exponent
+
+
+@dataclass(frozen=True)
+class SpreadCalibration:
+    """
+    How the published sigma follows from the spread, for one number of passes N.
+
+    sigma_m (B, T_out, J) = scale_per_frame[t] * spread / sqrt(3) *
+    roughness_factor(input_roughness_per_s(x)); the p-interval is
+    forecast +- interval_multipliers[p][t] * sigma.
+    """
+
+    scale_per_frame: torch.Tensor          # (T_out,) s_t
+    roughness_exponent: float = 0.0        # 0: the spread does not depend on the input's motion
+    roughness_reference_per_s: float = 1.0  # roughness at which the factor is 1, 1/s
+    acceleration_floor_m_s2: float = ACCELERATION_FLOOR_M_S2
+    speed_floor_m_s: float = SPEED_FLOOR_M_S
+    fps: float = 60.0                      # frame rate of the observed windows
+    interval_multipliers: Optional[Dict[float, torch.Tensor]] = None  # {p: (T_out,)}
+
+    def sigma_m(self, spread_m: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        """Return the per-axis sigma (B, T_out, J) of spreads (B, T_out, J) for inputs x."""
+        scale = torch.as_tensor(self.scale_per_frame, dtype=spread_m.dtype)
+        if not (scale.shape == (spread_m.shape[1],)):
+            raise ValueError(f'expected a scale per output frame ({spread_m.shape[1]},), got '
+                             f'{tuple(scale.shape)}')
+        sigma = spread_m / math.sqrt(3.0) * scale[None, :, None]
+        if self.roughness_exponent:
+            rough = input_roughness_per_s(x.to(spread_m.dtype), self.fps,
+                                          self.acceleration_floor_m_s2, self.speed_floor_m_s)
+            sigma = sigma * roughness_factor(rough, self.roughness_exponent,
+                                             self.roughness_reference_per_s)[:, None, None]
+        return sigma
+
+
+def _closest(fitted: Mapping, num_samples: int):
+    fitted = {int(n): v for n, v in fitted.items()}
+    return fitted[min(fitted, key=lambda n: (abs(n - num_samples), n))]
 
 
 def _fitted(extra: Optional[Mapping], key: str, num_samples: int):
     entry = (extra or {}).get(CALIBRATION_KEY)
     if not entry or not entry.get(key):
         return None
-    fitted = {int(n): s for n, s in entry[key].items()}
-    return fitted[min(fitted, key=lambda n: (abs(n - num_samples), n))]
+    return _closest(entry[key], num_samples)
+
+
+def spread_calibration(extra: Optional[Mapping], num_samples: int
+                       ) -> Optional[SpreadCalibration]:
+    """
+    Return the SpreadCalibration stored for the N closest to `num_samples`, or None.
+
+    `extra` is a checkpoint's 'extra' dict.  A calibration without a
+    roughness term (exponent 0) publishes s_t times the raw sigma.
+    """
+    scale = _fitted(extra, 'scale_per_frame', num_samples)
+    if scale is None:
+        return None
+    entry = extra[CALIBRATION_KEY]
+    rough = entry.get('roughness') or {}
+    exponent = _closest(rough['exponent'], num_samples) if rough.get('exponent') else 0.0
+    reference = (_closest(rough['reference_per_s'], num_samples)
+                 if rough.get('reference_per_s') else 1.0)
+    return SpreadCalibration(
+        scale_per_frame=torch.tensor(scale, dtype=torch.float32),
+        roughness_exponent=float(exponent), roughness_reference_per_s=float(reference),
+        acceleration_floor_m_s2=float(rough.get('acceleration_floor_m_s2',
+                                                ACCELERATION_FLOOR_M_S2)),
+        speed_floor_m_s=float(rough.get('speed_floor_m_s', SPEED_FLOOR_M_S)),
+        fps=float(entry.get('fps', 60.0)),
+        interval_multipliers=interval_multipliers(extra, num_samples))
 
 
 def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[torch.Tensor]:
-    """
-    Return the per-frame spread scale (T_out,) fitted for N passes, or None if none is stored.
-
-    `extra` is a checkpoint's 'extra' dict; of the scales fitted for several
-    N the one for the N closest to `num_samples` is returned.
-    """
+    """Return the per-frame scale s_t (T_out,) fitted for the closest N, or None if none."""
     scale = _fitted(extra, 'scale_per_frame', num_samples)
     return None if scale is None else torch.tensor(scale, dtype=torch.float32)
 
@@ -75,8 +165,8 @@ def interval_multipliers(extra: Optional[Mapping], num_samples: int
     """
     Return {coverage p: k_t (T_out,)}: forecast +- k_t * sigma holds p of the truth.
 
-    Fitted on validation with the scale (k = 1 for p = 0.6827); None if none
-    is stored.  sigma is the published per-axis uncertainty.
+    Fitted with the scale (k = 1 for p = 0.6827); None if none is stored.
+    sigma is the published per-axis uncertainty.
     """
     fitted = _fitted(extra, 'interval_multipliers', num_samples)
     if fitted is None:
@@ -85,15 +175,16 @@ def interval_multipliers(extra: Optional[Mapping], num_samples: int
 
 
 @torch.no_grad()
-def calibrated_mc_dropout_predict(model, x: torch.Tensor, num_samples: int,
-                                  scale_per_frame: Optional[torch.Tensor] = None
-                                  ) -> Tuple[torch.Tensor, torch.Tensor]:
-    """Return the mean (B, T_out, 24, 3) and the spread (B, T_out, 24) times a per-frame scale."""
+def calibrated_sigma(model, x: torch.Tensor, num_samples: int,
+                     calibration: Optional[SpreadCalibration] = None
+                     ) -> Tuple[torch.Tensor, torch.Tensor]:
+    """
+    Return the mean (B, T_out, 24, 3) of N passes and the published sigma (B, T_out, 24), m.
+
+    x (B, T_in, 24, 3) is what the model observes; without a calibration
+    sigma is the raw spread / sqrt(3).
+    """
     mean, spread_m = mc_dropout_predict(model, x, num_samples)
-    if scale_per_frame is not None:
-        scale = torch.as_tensor(scale_per_frame, dtype=spread_m.dtype)
-        if not (scale.shape == (spread_m.shape[1],)):
-            raise ValueError(f'expected a scale per output frame ({spread_m.shape[1]},), got '
-                             f'{tuple(scale.shape)}')
-        spread_m = spread_m * scale[None, :, None]
-    return mean, spread_m
+    if calibration is None:
+        return mean, spread_m / math.sqrt(3.0)
+    return mean, calibration.sigma_m(spread_m, x)

@@ -15,20 +15,21 @@
 """
 Is the Monte-Carlo dropout uncertainty calibrated?  `motionte represent calibrate`.
 
-The forecast is the deterministic prediction and its uncertainty the
-per-axis standard deviation sigma = spread / sqrt(3) of N dropout passes
-(models/uncertainty.py; what predictor.py publishes in MotionForecast).
-Per horizon, the coverage is the fraction of true coordinates of the
-scored joints within 1 and 2 sigma of the forecast, against 68.27% and
-95.45% for a Gaussian.  The calibration is a per-frame scale s_t fitted on
-the validation split so that 68.27% of |error| / sigma lie below s_t (the
-published sigma is s_t times the raw one), and, because the errors have
-heavier tails than a Gaussian, per coverage level p of `levels` the
-per-frame multiple k_p,t of the calibrated sigma below which p of the
-validation errors lie: the stated p-interval is forecast +- k_p,t sigma.
-Both are stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY,
-per N) and the coverage of every stated interval is reported on the test
-split, beside the raw spread's coverage of +-1 and 2 sigma.
+The forecast is the deterministic prediction, the raw uncertainty the
+per-axis standard deviation spread / sqrt(3) of N dropout passes
+(models/uncertainty.py).  The published sigma is that times a per-frame
+scale s_t and, with spread_model 'roughness', times (r / r_ref) ** gamma
+of the observed window's roughness r (uncertainty.input_roughness_per_s):
+gamma is the least-squares slope of the log window-median |error| / raw
+sigma on log r, s_t the per-frame 68.27% quantile of |error| / (raw sigma
+x roughness factor), and, because the errors have heavier tails than a
+Gaussian, per coverage level p of `levels` the per-frame multiple k_p,t of
+sigma below which p of the errors lie: the stated p-interval is forecast +-
+k_p,t sigma.  All are fitted on the pooled `fit_sources` (never the test
+split) and stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY,
+per N); the coverage of every stated interval is reported on the test
+split beside the raw spread's coverage of +-1 and 2 sigma, and, with two or
+more fit sources, every spread model's transfer from one source to another.
 """
 
 import argparse
@@ -36,56 +37,105 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 import sys
-from typing import Any, Dict, Sequence, Tuple
+from typing import Any, Dict, Mapping, Sequence, Tuple
 
 from motionte_ros import checkpoint, cpu, evaluate, metrics
-from motionte_ros.config import load_yaml, to_dict, write_json
+from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
+from motionte_ros.models import uncertainty
 from motionte_ros.models.uncertainty import CALIBRATION_KEY, mc_dropout_predict
 import numpy as np
 import torch
 
 GAUSSIAN_1SD = math.erf(1 / math.sqrt(2))  # 0.6827
 GAUSSIAN_2SD = math.erf(2 / math.sqrt(2))  # 0.9545
+# 'per_frame': sigma = s_t * raw sigma; 'roughness': also times (r / r_ref) ** gamma.
+SPREAD_MODELS = ('per_frame', 'roughness')
+# The exp-map benchmark files as a fit source (expmap_windows).
+EXPMAP_SOURCE = 'expmap'
 
 
 @dataclass(frozen=True)
 class CalibrateConfig:
-    """Splits, windows and pass counts of the calibration check."""
+    """Fit sources, spread model, windows and pass counts of the calibration."""
 
     data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
-    fit_split: str = 'val'               # split the per-frame scale is fitted on
+    # Pooled for the fit: dataset splits and/or 'expmap' (expmap_windows); never test_split.
+    fit_sources: Tuple[str, ...] = ('val', EXPMAP_SOURCE)
+    spread_model: str = 'roughness'      # one of SPREAD_MODELS
     levels: Tuple[float, ...] = (0.5, GAUSSIAN_1SD, 0.9, GAUSSIAN_2SD)  # stated intervals
     test_split: str = 'test'             # split the coverage is reported on
     num_samples: Tuple[int, ...] = (8, 32)  # Monte-Carlo passes N, each calibrated
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
-    windows_per_action: int = 200        # seeded windows per action of each split
+    windows_per_action: int = 200        # seeded windows per action of each source and split
     seed: int = 0                        # seeds the windows and the dropout masks
     batch_size: int = 50                 # windows per batch (times N in one forward)
     num_threads: int = 2                 # CPU threads
 
+    def __post_init__(self):
+        """Reject an unknown spread model and a fit on the test split."""
+        if self.spread_model not in SPREAD_MODELS:
+            raise ValueError(f'spread_model must be one of {SPREAD_MODELS}, got '
+                             f'{self.spread_model!r}')
+        if not self.fit_sources or self.test_split in self.fit_sources:
+            raise ValueError(f'fit_sources {list(self.fit_sources)} must be non-empty and '
+                             f'leave out the test split {self.test_split!r}')
+
+
+def expmap_windows(data: Mapping[str, Any]):
+    """
+    Return the window pairs (WindowSet) of the exp-map benchmark files usable for a fit.
+
+    Both benchmark splits (the encoders train on AMC/BVH trials only), less
+    any file that is a copy of a CMU trial of the dataset in any split
+    (corpus.is_copy) and any file of an action that a test-split recording
+    also shows: the benchmark names no subjects, so such a file could be a
+    test subject's trial.  Windows as the dataset cuts them (its rate,
+    lengths and stride); labels are class indices.
+    """
+    from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root
+    from motionte_ros.data.windows import make_window_set
+    from motionte_ros.representation import corpus
+    config = from_dict(DataConfig, {**dict(data), 'short_trials': 'keep'}, where='data')
+    ds = build_dataset(config)
+    cmu = [corpus._from_dataset(r) for r in ds.recordings]
+    test_actions = {r.action for r in ds.recordings if r.split == 'test'}
+    folder = resolve_data_root(config) / corpus.EXPMAP_FOLDER
+    kept = [rec for rec in corpus.read_expmap_recordings(folder, config.fps)
+            if rec.action not in test_actions and not any(corpus.is_copy(rec, c) for c in cmu)]
+    if not kept:
+        raise ValueError(f'no exp-map file in {folder} is usable for a fit')
+    lengths = np.array([r.num_frames for r in kept], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    return make_window_set(np.concatenate([r.positions_m for r in kept]), offsets, lengths,
+                           [r.label for r in kept], range(len(kept)), config.input_frames,
+                           config.output_frames, config.stride_frames)
+
 
 def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
                       batch_size: int = 50, seed: int = 0) -> np.ndarray:
-    """Return |truth - forecast| / sigma (N, T_out, J-1, 3) for the scored joints."""
-    errors_m, sigma_m = errors_and_sigmas(model, windows, indices, num_samples, batch_size,
-                                          seed)
+    """Return |truth - forecast| / raw sigma (N, T_out, J-1, 3) for the scored joints."""
+    errors_m, sigma_m, _ = errors_and_sigmas(model, windows, indices, num_samples, batch_size,
+                                             seed)
     return errors_m / sigma_m
 
 
 @torch.no_grad()
 def errors_and_sigmas(model, windows, indices: np.ndarray, num_samples: int,
-                      batch_size: int = 50, seed: int = 0) -> Tuple[np.ndarray, np.ndarray]:
+                      batch_size: int = 50, seed: int = 0, fps: float = 60.0
+                      ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
-    Return |truth - forecast| (N, T_out, J-1, 3) and raw sigma (N, T_out, J-1, 1), metres.
+    Return |truth - forecast| (N, T_out, J-1, 3), raw sigma (N, T_out, J-1, 1) and roughness (N,).
 
-    For the scored joints.  The forecast is the deterministic prediction,
-    sigma the per-axis std spread / sqrt(3) of `num_samples` dropout passes;
-    the model sees the last of the windows' frames if it observes fewer.
+    Metres, for the scored joints; roughness in 1/s of the observed frames
+    (uncertainty.input_roughness_per_s).  The forecast is the deterministic
+    prediction, sigma the per-axis std spread / sqrt(3) of `num_samples`
+    dropout passes; the model sees the last of the windows' frames if it
+    observes fewer.
     """
     torch.manual_seed(seed)
     model.eval()
     joints = list(metrics.SCORED_JOINTS)
-    errors, sigmas = [], []
+    errors, sigmas, rough = [], [], []
     for i in range(0, len(indices), batch_size):
         x, y = windows.gather(indices[i:i + batch_size])
         x = torch.from_numpy(np.ascontiguousarray(x[:, -model.input_frames:]))
@@ -95,7 +145,8 @@ def errors_and_sigmas(model, windows, indices: np.ndarray, num_samples: int,
         sigma_m = (spread_m / math.sqrt(3.0)).clamp_min(1e-9).unsqueeze(-1)  # (B, T, J, 1)
         errors.append((y - forecast).abs()[:, :, joints].numpy().astype(np.float32))
         sigmas.append(sigma_m[:, :, joints].numpy().astype(np.float32))
-    return np.concatenate(errors), np.concatenate(sigmas)
+        rough.append(uncertainty.input_roughness_per_s(x, fps).numpy().astype(np.float64))
+    return np.concatenate(errors), np.concatenate(sigmas), np.concatenate(rough)
 
 
 def coverage_per_frame(z: np.ndarray, k: float, scale_per_frame=None) -> np.ndarray:
@@ -118,6 +169,44 @@ def fit_scale(z: np.ndarray, target: float = GAUSSIAN_1SD) -> np.ndarray:
     return np.quantile(flat, target, axis=1)
 
 
+def fit_roughness_exponent(z: np.ndarray, roughness_per_s: np.ndarray) -> Tuple[float, float]:
+    """
+    Return (gamma, r_ref): the slope of log window-median z (N, T, ...) on log roughness (N,).
+
+    r_ref is the median roughness, where the factor (r / r_ref) ** gamma is 1.
+    """
+    assert z.shape[0] == roughness_per_s.shape[0] >= 2, 'need a roughness per window, >= 2'
+    log_z = np.log(np.maximum(np.median(z.reshape(z.shape[0], -1), axis=1), 1e-9))
+    log_r = np.log(roughness_per_s)
+    gamma = float(np.polyfit(log_r, log_z, 1)[0]) if np.ptp(log_r) > 0 else 0.0
+    return gamma, float(np.median(roughness_per_s))
+
+
+def fit_spread(errors_m, sigmas_m, roughness_per_s, spread_model: str,
+               levels: Sequence[float]) -> Dict[str, Any]:
+    """Return {'scale' (T,), 'exponent', 'reference_per_s', 'multipliers' {p: (T,)}}."""
+    z = errors_m / sigmas_m
+    gamma, reference = (fit_roughness_exponent(z, roughness_per_s)
+                        if spread_model == 'roughness' else (0.0, 1.0))
+    z = z / _factor(roughness_per_s, gamma, reference)
+    scale = fit_scale(z)
+    return {'scale': scale, 'exponent': gamma, 'reference_per_s': reference,
+            'multipliers': fit_multipliers(z / scale.reshape(1, -1, 1, 1), levels)}
+
+
+def _factor(roughness_per_s, gamma: float, reference: float) -> np.ndarray:
+    return uncertainty.roughness_factor(roughness_per_s, gamma, reference).reshape(-1, 1, 1, 1)
+
+
+def stated_coverage(errors_m, sigmas_m, roughness_per_s, fitted: Mapping[str, Any]
+                    ) -> Dict[float, np.ndarray]:
+    """Return {p: share (T,) of true coordinates within forecast +- k_p,t * sigma}."""
+    z = errors_m / (sigmas_m * _factor(roughness_per_s, fitted['exponent'],
+                                       fitted['reference_per_s']))
+    return {p: coverage_per_frame(z, 1.0, fitted['scale'] * k_p)
+            for p, k_p in fitted['multipliers'].items()}
+
+
 def write_calibration(source, destination, calibration: Dict[str, Any]) -> Path:
     """Copy checkpoint `source` to `destination` with the calibration in its 'extra' dict."""
     blob = checkpoint.read_raw(source)
@@ -129,58 +218,136 @@ def _at_horizons(per_frame: np.ndarray, fps: float, horizons_ms: Sequence[int]) 
     return {int(ms): float(per_frame[metrics.horizon_frame(ms, fps) - 1]) for ms in horizons_ms}
 
 
+def _load_fit_windows(config: CalibrateConfig) -> Dict[str, Any]:
+    windows = {}
+    for source in config.fit_sources:
+        if source == EXPMAP_SOURCE:
+            windows[source] = expmap_windows(config.data)
+        else:
+            windows[source], _, _ = evaluate.load_test_windows(
+                evaluate.EvalConfig(data=dict(config.data), split=source))
+    return windows
+
+
+def _coverage_entry(cover: Dict[float, np.ndarray], fps, horizons_ms) -> Dict[str, Any]:
+    out = {}
+    for p, per_frame in cover.items():
+        at = _at_horizons(per_frame, fps, horizons_ms)
+        out[f'{p:.4f}'] = {'level': p, 'coverage': at, 'mean': float(per_frame.mean()),
+                           'max_deviation': float(max(abs(v - p) for v in at.values()))}
+    return out
+
+
 def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_windows=None,
         test_windows=None, fps=None, output=None) -> Dict[str, Any]:
-    """Fit the per-frame scales on one split, report raw and calibrated coverage on another."""
+    """
+    Fit the spread calibration on the fit sources, report coverage on the test split.
+
+    fit_windows: {source: WindowSet} (or one WindowSet) instead of loading
+    config.fit_sources; test_windows and fps with it.
+    """
     cpu.use_cpu(config.num_threads)
     ckpt = checkpoint.load(checkpoint_path)
     if fit_windows is None or test_windows is None:
-        base = evaluate.EvalConfig(data=dict(config.data))
-        fit_windows, fps, _ = evaluate.load_test_windows(
-            evaluate.EvalConfig(data=base.data, split=config.fit_split))
+        from motionte_ros.data.dataset import DataConfig
+        fps = float(from_dict(DataConfig, dict(config.data), where='data').fps)
+        fit_windows = _load_fit_windows(config)
         test_windows, _, _ = evaluate.load_test_windows(
-            evaluate.EvalConfig(data=base.data, split=config.test_split))
+            evaluate.EvalConfig(data=dict(config.data), split=config.test_split))
+    if not isinstance(fit_windows, Mapping):
+        fit_windows = {'fit': fit_windows}
     assert fps is not None, 'pass the fps of the windows'
-    fit_idx = evaluate.select_windows(fit_windows.labels, config.windows_per_action,
-                                      config.seed)
+    fit_idx = {name: evaluate.select_windows(w.labels, config.windows_per_action, config.seed)
+               for name, w in fit_windows.items()}
     test_idx = evaluate.select_windows(test_windows.labels, config.windows_per_action,
                                        config.seed)
-    assert len(fit_idx) and len(test_idx), 'no windows to fit or test on'
+    assert all(len(i) for i in fit_idx.values()) and len(test_idx), \
+        'no windows to fit or test on'
     result = {'config': to_dict(config), 'fps': fps, 'checkpoint': str(ckpt.path),
-              'fit_windows': int(len(fit_idx)), 'test_windows': int(len(test_idx)),
-              'gaussian': {'1sd': GAUSSIAN_1SD, '2sd': GAUSSIAN_2SD}, 'by_samples': {}}
-    scales, multipliers = {}, {}
-    result['levels'] = [float(p) for p in config.levels]
+              'fit_windows': {name: int(len(i)) for name, i in fit_idx.items()},
+              'test_windows': int(len(test_idx)),
+              'gaussian': {'1sd': GAUSSIAN_1SD, '2sd': GAUSSIAN_2SD}, 'by_samples': {},
+              'transfer': {}, 'levels': [float(p) for p in config.levels]}
+    stored = {'scale_per_frame': {}, 'interval_multipliers': {}}
+    rough = {'exponent': {}, 'reference_per_s': {}}
     for n in config.num_samples:
-        z_fit = normalised_errors(ckpt.model, fit_windows, fit_idx, n, config.batch_size,
-                                  config.seed)
-        scale = fit_scale(z_fit)
-        k = fit_multipliers(z_fit / scale.reshape(1, -1, 1, 1), config.levels)
-        z_test = normalised_errors(ckpt.model, test_windows, test_idx, n, config.batch_size,
-                                   config.seed + 1)
-        entry = {'raw': {}, 'stated': {}}
+        parts = {name: errors_and_sigmas(ckpt.model, fit_windows[name], idx, n,
+                                         config.batch_size, config.seed, fps)
+                 for name, idx in fit_idx.items()}
+        pooled = [np.concatenate([part[i] for part in parts.values()]) for i in range(3)]
+        fitted = fit_spread(*pooled, config.spread_model, config.levels)
+        test = errors_and_sigmas(ckpt.model, test_windows, test_idx, n, config.batch_size,
+                                 config.seed + 1, fps)
+        z_test = test[0] / test[1]
+        stated = stated_coverage(*test, fitted)
+        entry = {'raw': {}, 'stated': _coverage_entry(stated, fps, config.horizons_ms)}
         for sd in (1, 2):
             per_frame = coverage_per_frame(z_test, sd)
             entry['raw'][f'{sd}sd'] = _at_horizons(per_frame, fps, config.horizons_ms)
             entry['raw'][f'mean_{sd}sd'] = float(per_frame.mean())
-        for p, k_p in k.items():
-            test_cov = coverage_per_frame(z_test, 1.0, scale * k_p)
-            at = _at_horizons(test_cov, fps, config.horizons_ms)
-            entry['stated'][f'{p:.4f}'] = {
-                'level': p, 'coverage': at, 'mean': float(test_cov.mean()),
-                'fit_mean': float(coverage_per_frame(z_fit, 1.0, scale * k_p).mean()),
-                'multiplier': _at_horizons(k_p, fps, config.horizons_ms),
-                'max_deviation': float(max(abs(v - p) for v in at.values()))}
-        entry['scale'] = _at_horizons(scale, fps, config.horizons_ms)
+        fit_cover = stated_coverage(*pooled, fitted)
+        for p, k_p in fitted['multipliers'].items():
+            stated = entry['stated'][f'{p:.4f}']
+            stated['fit_mean'] = float(fit_cover[p].mean())
+            stated['multiplier'] = _at_horizons(k_p, fps, config.horizons_ms)
+        entry['scale'] = _at_horizons(fitted['scale'], fps, config.horizons_ms)
+        entry['roughness_exponent'] = fitted['exponent']
+        entry['roughness_reference_per_s'] = fitted['reference_per_s']
         result['by_samples'][str(n)] = entry
-        scales[str(n)] = [float(v) for v in scale]
-        multipliers[str(n)] = {f'{p:.4f}': [float(v) for v in k_p] for p, k_p in k.items()}
-    result['calibration'] = {'scale_per_frame': scales, 'interval_multipliers': multipliers,
-                             'fitted_on': config.fit_split, 'target_1sd': GAUSSIAN_1SD,
-                             'fit_windows': int(len(fit_idx))}
+        result['transfer'][str(n)] = _transfer(
+            parts, {name: fit_windows[name].labels[idx] for name, idx in fit_idx.items()},
+            config, fps)
+        stored['scale_per_frame'][str(n)] = [float(v) for v in fitted['scale']]
+        stored['interval_multipliers'][str(n)] = {
+            f'{p:.4f}': [float(v) for v in k_p] for p, k_p in fitted['multipliers'].items()}
+        rough['exponent'][str(n)] = fitted['exponent']
+        rough['reference_per_s'][str(n)] = fitted['reference_per_s']
+    result['calibration'] = {
+        **stored, 'spread_model': config.spread_model, 'fps': fps,
+        'roughness': {**rough, 'acceleration_floor_m_s2': uncertainty.ACCELERATION_FLOOR_M_S2,
+                      'speed_floor_m_s': uncertainty.SPEED_FLOOR_M_S},
+        'fitted_on': list(fit_idx), 'fit_windows': result['fit_windows'],
+        'target_1sd': GAUSSIAN_1SD,
+        'description': ('sigma_m (per axis) = scale_per_frame[N][t] * spread / sqrt(3) * '
+                        '(r / roughness.reference_per_s[N]) ** roughness.exponent[N], r = '
+                        'uncertainty.input_roughness_per_s(observed frames, fps); the '
+                        'p-interval is forecast +- interval_multipliers[N][p][t] * sigma_m')}
     if output:
         result['written'] = str(write_calibration(ckpt.path, output, result['calibration']))
     return result
+
+
+def _transfer(parts: Mapping[str, Tuple], labels: Mapping[str, np.ndarray],
+              config: CalibrateConfig, fps: float) -> Dict:
+    """
+    Return per spread model the stated coverage of fits on part of the fit data.
+
+    {model: {'A->B': coverage on source B of the fit on source A (2+ sources),
+    'held-out actions': {'mean_deviation', 'max_deviation', 'by_group'}}}:
+    each (source, action) group scored with the fit on all other groups.
+    """
+    out = {}
+    groups = np.concatenate([[f'{name}/{label}' for label in labels[name]] for name in parts])
+    pooled = [np.concatenate([part[i] for part in parts.values()]) for i in range(3)]
+    for model in SPREAD_MODELS:
+        out[model] = {}
+        for a, fit_part in parts.items():
+            fitted = fit_spread(*fit_part, model, config.levels)
+            for b, score_part in parts.items():
+                if b != a:
+                    out[model][f'{a}->{b}'] = _coverage_entry(
+                        stated_coverage(*score_part, fitted), fps, config.horizons_ms)
+        by_group, deviations = {}, []
+        for group in sorted(set(groups.tolist())):
+            held = groups == group
+            fitted = fit_spread(*(a[~held] for a in pooled), model, config.levels)
+            cover = stated_coverage(*(a[held] for a in pooled), fitted)
+            by_group[group] = {f'{p:.4f}': float(c.mean()) for p, c in cover.items()}
+            deviations += [abs(float(c.mean()) - p) for p, c in cover.items()]
+        out[model]['held-out actions'] = {'mean_deviation': float(np.mean(deviations)),
+                                          'max_deviation': float(np.max(deviations)),
+                                          'by_group': by_group}
+    return out
 
 
 def format_table(result: Dict[str, Any]) -> str:
@@ -208,6 +375,22 @@ def format_table(result: Dict[str, Any]) -> str:
             label = f"k for {100 * stated['level']:.1f}%"
             lines.append(f'{n:>3s} {label:<20s}'
                          + ''.join(f"{stated['multiplier'][h]:7.3g}" for h in horizons))
+        lines.append(f"{n:>3s} roughness exponent {entry['roughness_exponent']:.3f}, "
+                     f"reference {entry['roughness_reference_per_s']:.3g} /s")
+    for n, models in result.get('transfer', {}).items():
+        lines.append(f'fit on part of the fit data, N = {n}: mean coverage (%) per stated '
+                     f'level; max deviation over levels and horizons (points)')
+        for model, pairs in models.items():
+            for pair, stated in pairs.items():
+                if pair == 'held-out actions':
+                    lines.append(f'{n:>3s} {model:<10s} each action held out: mean |deviation| '
+                                 f"{100 * stated['mean_deviation']:.1f}, max "
+                                 f"{100 * stated['max_deviation']:.1f} points "
+                                 f"({len(stated['by_group'])} groups)")
+                    continue
+                means = ' '.join(f"{100 * v['mean']:5.1f}" for v in stated.values())
+                worst = 100 * max(v['max_deviation'] for v in stated.values())
+                lines.append(f'{n:>3s} {model:<10s} {pair:<14s} {means}   max dev {worst:4.1f}')
     return '\n'.join(lines)
 
 
@@ -218,7 +401,7 @@ def main(argv=None) -> int:
     parser.add_argument('--checkpoint', required=True, help='temporal encoder checkpoint')
     parser.add_argument('--config', help='YAML with a calibrate: section '
                         '(config/represent.yaml)')
-    parser.add_argument('--output', help='write the checkpoint with the fitted scales here '
+    parser.add_argument('--output', help='write the checkpoint with the fitted calibration here '
                         '(may be the input path)')
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
