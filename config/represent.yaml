@@ -79,6 +79,7 @@ calibrate:                      # MC-dropout coverage: motionte represent calibr
   data: {stride_frames: 2}      # val (subject 35) has 34 windows at the default stride 10
   fit_sources: [val, expmap]    # pooled fit: the val split and the usable exp-map files
   spread_model: roughness       # sigma also scales with the observed motion's roughness
+  multipliers: out_of_group     # k_p,t: quantiles of each action group under the fit on the others
   test_split: test
   num_samples: [8, 32]
   windows_per_action: 200

@@ -341,11 +341,69 @@ def test_roughness_exponent_recovers_a_power_law_and_levels_it():
                 assert third[p].mean() == pytest.approx(p, abs=0.04)
 
 
+def _held_out_group_coverage(errors, groups, multipliers, levels):
+    """Return {p: mean over groups of p-interval coverage, each fitted without it}."""
+    sigmas, rough = np.ones_like(errors), np.ones(len(errors))
+    cover = {p: [] for p in levels}
+    for group in np.unique(groups):
+        held = groups == group
+        fitted = calibration.fit_spread(errors[~held], sigmas[~held], rough[~held],
+                                        'per_frame', levels, multipliers, groups[~held])
+        for p, c in calibration.stated_coverage(errors[held], sigmas[held], rough[held],
+                                                fitted).items():
+            cover[p].append(c.mean())
+    return {p: float(np.mean(c)) for p, c in cover.items()}
+
+
+def test_out_of_group_multipliers_are_wider_and_cover_a_new_group():
+    rng = np.random.default_rng(3)
+    levels = (0.5, calibration.GAUSSIAN_1SD, 0.9, calibration.GAUSSIAN_2SD)
+    scales = np.exp(np.linspace(-1.0, 1.0, 6))  # each group's errors have their own scale
+    errors = np.concatenate([np.abs(rng.laplace(scale=s, size=(300, 2, 3, 1)))
+                             for s in scales])
+    groups = np.repeat([f'g{g}' for g in range(6)], 300)
+    sigmas, rough = np.ones_like(errors), np.ones(len(errors))
+    pooled = calibration.fit_spread(errors, sigmas, rough, 'per_frame', levels)
+    out = calibration.fit_spread(errors, sigmas, rough, 'per_frame', levels,
+                                 'out_of_group', groups)
+    # Same sigma fit; k = 1 for 68.27% (its out-of-group quantile is in the scale).
+    np.testing.assert_allclose(out['multipliers'][calibration.GAUSSIAN_1SD], 1.0)
+    for p in (0.9, calibration.GAUSSIAN_2SD):  # the published intervals k * scale
+        assert bool((out['multipliers'][p] * out['scale']
+                     > pooled['multipliers'][p] * pooled['scale']).all())
+    # A group not fitted on: pooled intervals fall short, out-of-group ones hold.
+    short = _held_out_group_coverage(errors, groups, 'pooled', levels)
+    held = _held_out_group_coverage(errors, groups, 'out_of_group', levels)
+    for p in levels:
+        assert held[p] == pytest.approx(p, abs=0.01)
+    assert short[0.9] < 0.89 and short[calibration.GAUSSIAN_2SD] < 0.945
+
+
+def test_equal_group_weights_keep_one_large_group_from_setting_the_multipliers():
+    rng = np.random.default_rng(4)
+    levels = (0.5, calibration.GAUSSIAN_1SD, 0.9)
+    sizes = [1200] + [150] * 5  # the smallest errors in the largest group
+    errors = np.concatenate([np.abs(rng.laplace(scale=s, size=(n, 2, 3, 1)))
+                             for s, n in zip(np.exp(np.linspace(-1.0, 1.0, 6)), sizes)])
+    groups = np.repeat([f'g{g}' for g in range(6)], sizes)
+    by_window = _held_out_group_coverage(errors, groups, 'out_of_group', levels)
+    by_group = _held_out_group_coverage(errors, groups, 'out_of_group_equal', levels)
+    for p in levels:
+        assert by_group[p] == pytest.approx(p, abs=0.02)
+    assert by_window[calibration.GAUSSIAN_1SD] < 0.6
+    with pytest.raises(ValueError, match='two or more groups'):
+        calibration.fit_spread(errors, np.ones_like(errors), np.ones(len(errors)),
+                               'per_frame', levels, 'out_of_group', np.zeros(len(errors)))
+
+
 def test_calibrate_config_rejects_a_fit_on_the_test_split_and_unknown_models():
     with pytest.raises(ValueError, match='test split'):
         calibration.CalibrateConfig(fit_sources=('val', 'test'))
     with pytest.raises(ValueError, match='spread_model'):
         calibration.CalibrateConfig(spread_model='gaussian')
+    with pytest.raises(ValueError, match='multipliers'):
+        calibration.CalibrateConfig(multipliers='in_sample')
+    assert calibration.CalibrateConfig().multipliers in calibration.MULTIPLIER_OPTIONS
 
 
 def test_expmap_fit_windows_leave_out_copies_and_test_actions():
@@ -364,8 +422,9 @@ def test_expmap_fit_windows_leave_out_copies_and_test_actions():
 
 
 def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_path):
+    # Pooled multipliers: fitted on the windows scored, each level holds (below).
     config = calibration.CalibrateConfig(num_samples=(4, 16), windows_per_action=0,
-                                         batch_size=32, num_threads=1)
+                                         batch_size=32, num_threads=1, multipliers='pooled')
     out = tmp_path / 'calibrated.pt'
     halves = {'a': windows, 'b': windows}  # two fit sources: the transfer is reported too
     result = calibration.run(tiny, config, fit_windows=halves, test_windows=windows, fps=FPS,
@@ -379,12 +438,18 @@ def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_
         assert entry['stated']['0.6827']['multiplier'][80] == pytest.approx(1.0)
         assert 0.0 <= entry['raw']['1sd'][80] <= entry['raw']['2sd'][80] <= 1.0
         transfer = result['transfer'][n]
-        assert set(transfer) == set(calibration.SPREAD_MODELS)
-        assert set(transfer['roughness']) == {'a->b', 'b->a', 'held-out actions'}
-        assert transfer['roughness']['held-out actions']['max_deviation'] >= 0.0
+        assert set(transfer) == set(calibration.recipes()) and len(transfer) == 6
+        for recipe in ('roughness/pooled', 'roughness/out_of_group'):
+            assert set(transfer[recipe]) == {'a->b', 'b->a', 'held-out actions'}
+            assert transfer[recipe]['held-out actions']['max_deviation'] >= 0.0
+    selection = result['selection']
+    assert set(selection['scores']) == set(calibration.recipes())
+    best = min(s['mean_deviation'] for s in selection['scores'].values())
+    assert selection['scores'][selection['recipe']]['mean_deviation'] <= best + 0.001
     loaded = checkpoint.load(out)
     stored = loaded.extra[uncertainty.CALIBRATION_KEY]
     assert stored['fitted_on'] == ['a', 'b'] and stored['spread_model'] == 'roughness'
+    assert stored['multipliers'] == 'pooled'
     scale = uncertainty.calibration_scale(loaded.extra, 12)  # the closest fitted N is 16
     assert scale.tolist() == pytest.approx(stored['scale_per_frame']['16'])
     assert uncertainty.calibration_scale(checkpoint.load(tiny).extra, 8) is None

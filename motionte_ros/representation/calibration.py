@@ -25,11 +25,18 @@ sigma on log r, s_t the per-frame 68.27% quantile of |error| / (raw sigma
 x roughness factor), and, because the errors have heavier tails than a
 Gaussian, per coverage level p of `levels` the per-frame multiple k_p,t of
 sigma below which p of the errors lie: the stated p-interval is forecast +-
-k_p,t sigma.  All are fitted on the pooled `fit_sources` (never the test
+k_p,t sigma.  With multipliers 'pooled' the quantiles are those of the fit
+windows' errors under the fit on all of them; with 'out_of_group' those of
+each (source, action) group's errors under the fit on the other groups,
+i.e. what the intervals meet on motion they were not fitted on (a
+cross-conformal estimate), with 'out_of_group_equal' each group weighing
+the same.  All are fitted on the pooled `fit_sources` (never the test
 split) and stored in the checkpoint ('extra' -> uncertainty.CALIBRATION_KEY,
 per N); the coverage of every stated interval is reported on the test
-split beside the raw spread's coverage of +-1 and 2 sigma, and, with two or
-more fit sources, every spread model's transfer from one source to another.
+split beside the raw spread's coverage of +-1 and 2 sigma, and, for every
+recipe (spread model x multipliers), the coverage on each (source, action)
+group of the fit on the others and, with two or more fit sources, the
+transfer from one source to another: the selection protocol.
 """
 
 import argparse
@@ -50,6 +57,10 @@ GAUSSIAN_1SD = math.erf(1 / math.sqrt(2))  # 0.6827
 GAUSSIAN_2SD = math.erf(2 / math.sqrt(2))  # 0.9545
 # 'per_frame': sigma = s_t * raw sigma; 'roughness': also times (r / r_ref) ** gamma.
 SPREAD_MODELS = ('per_frame', 'roughness')
+# k_p,t: quantiles of the fit windows' errors under the fit on all ('pooled'), or of
+# each group's errors under the fit on the other groups ('out_of_group'; '_equal':
+# each group weighs the same, not each window).
+MULTIPLIER_OPTIONS = ('pooled', 'out_of_group', 'out_of_group_equal')
 # The exp-map benchmark files as a fit source (expmap_windows).
 EXPMAP_SOURCE = 'expmap'
 
@@ -62,6 +73,7 @@ class CalibrateConfig:
     # Pooled for the fit: dataset splits and/or 'expmap' (expmap_windows); never test_split.
     fit_sources: Tuple[str, ...] = ('val', EXPMAP_SOURCE)
     spread_model: str = 'roughness'      # one of SPREAD_MODELS
+    multipliers: str = 'out_of_group'    # one of MULTIPLIER_OPTIONS
     levels: Tuple[float, ...] = (0.5, GAUSSIAN_1SD, 0.9, GAUSSIAN_2SD)  # stated intervals
     test_split: str = 'test'             # split the coverage is reported on
     num_samples: Tuple[int, ...] = (8, 32)  # Monte-Carlo passes N, each calibrated
@@ -72,10 +84,13 @@ class CalibrateConfig:
     num_threads: int = 2                 # CPU threads
 
     def __post_init__(self):
-        """Reject an unknown spread model and a fit on the test split."""
+        """Reject an unknown spread model or multiplier option and a fit on the test split."""
         if self.spread_model not in SPREAD_MODELS:
             raise ValueError(f'spread_model must be one of {SPREAD_MODELS}, got '
                              f'{self.spread_model!r}')
+        if self.multipliers not in MULTIPLIER_OPTIONS:
+            raise ValueError(f'multipliers must be one of {MULTIPLIER_OPTIONS}, got '
+                             f'{self.multipliers!r}')
         if not self.fit_sources or self.test_split in self.fit_sources:
             raise ValueError(f'fit_sources {list(self.fit_sources)} must be non-empty and '
                              f'leave out the test split {self.test_split!r}')
@@ -157,10 +172,20 @@ def coverage_per_frame(z: np.ndarray, k: float, scale_per_frame=None) -> np.ndar
     return inside.reshape(z.shape[0], z.shape[1], -1).mean(axis=(0, 2))
 
 
-def fit_multipliers(z: np.ndarray, levels: Sequence[float]) -> Dict[float, np.ndarray]:
-    """Return {p: k (T,)}: the p quantile per frame of calibrated |error| / sigma (N, T, ...)."""
+def fit_multipliers(z: np.ndarray, levels: Sequence[float], window_weights=None
+                    ) -> Dict[float, np.ndarray]:
+    """
+    Return {p: k (T,)}: the p quantile per frame of calibrated |error| / sigma (N, T, ...).
+
+    window_weights (N,): each window's weight (its coordinates share it);
+    None: all alike.
+    """
     flat = np.moveaxis(z, 1, 0).reshape(z.shape[1], -1)  # (T, N * ...)
-    return {float(p): np.quantile(flat, p, axis=1) for p in levels}
+    if window_weights is None:
+        return {float(p): np.quantile(flat, p, axis=1) for p in levels}
+    weights = np.repeat(np.asarray(window_weights, np.float64), flat.shape[1] // z.shape[0])
+    return {float(p): np.quantile(flat, p, axis=1, weights=weights, method='inverted_cdf')
+            for p in levels}
 
 
 def fit_scale(z: np.ndarray, target: float = GAUSSIAN_1SD) -> np.ndarray:
@@ -182,16 +207,74 @@ def fit_roughness_exponent(z: np.ndarray, roughness_per_s: np.ndarray) -> Tuple[
     return gamma, float(np.median(roughness_per_s))
 
 
-def fit_spread(errors_m, sigmas_m, roughness_per_s, spread_model: str,
-               levels: Sequence[float]) -> Dict[str, Any]:
-    """Return {'scale' (T,), 'exponent', 'reference_per_s', 'multipliers' {p: (T,)}}."""
+def fit_sigma(errors_m, sigmas_m, roughness_per_s, spread_model: str) -> Dict[str, Any]:
+    """Return {'scale' (T,), 'exponent', 'reference_per_s'}: sigma's fit, no multipliers."""
     z = errors_m / sigmas_m
     gamma, reference = (fit_roughness_exponent(z, roughness_per_s)
                         if spread_model == 'roughness' else (0.0, 1.0))
-    z = z / _factor(roughness_per_s, gamma, reference)
-    scale = fit_scale(z)
-    return {'scale': scale, 'exponent': gamma, 'reference_per_s': reference,
-            'multipliers': fit_multipliers(z / scale.reshape(1, -1, 1, 1), levels)}
+    return {'scale': fit_scale(z / _factor(roughness_per_s, gamma, reference)),
+            'exponent': gamma, 'reference_per_s': reference}
+
+
+def calibrated_errors(errors_m, sigmas_m, roughness_per_s, fitted: Mapping[str, Any]
+                      ) -> np.ndarray:
+    """Return |error| / sigma (N, T, J, 1 or 3): in units of the sigma `fitted` publishes."""
+    sigma = (sigmas_m * _factor(roughness_per_s, fitted['exponent'], fitted['reference_per_s'])
+             * np.asarray(fitted['scale']).reshape(1, -1, 1, 1))
+    return errors_m / sigma
+
+
+def out_of_group_errors(errors_m, sigmas_m, roughness_per_s, spread_model: str,
+                        groups: np.ndarray) -> np.ndarray:
+    """
+    Return |error| / sigma (N, T, J, ...), each group's sigma fitted on the other groups.
+
+    groups (N,): a label per window; needs two or more groups.
+    """
+    groups = np.asarray(groups)
+    names = sorted(set(groups.tolist()))
+    if len(names) < 2:
+        raise ValueError(f'out-of-group multipliers need two or more groups, got {names}')
+    out = np.empty(errors_m.shape, np.float64)
+    for name in names:
+        held = groups == name
+        fitted = fit_sigma(errors_m[~held], sigmas_m[~held], roughness_per_s[~held],
+                           spread_model)
+        out[held] = calibrated_errors(errors_m[held], sigmas_m[held], roughness_per_s[held],
+                                      fitted)
+    return out
+
+
+def fit_spread(errors_m, sigmas_m, roughness_per_s, spread_model: str,
+               levels: Sequence[float], multipliers: str = 'pooled',
+               groups=None) -> Dict[str, Any]:
+    """
+    Return {'scale' (T,), 'exponent', 'reference_per_s', 'multipliers' {p: (T,)}}.
+
+    multipliers (MULTIPLIER_OPTIONS) 'pooled': k_p,t the p quantile of the
+    windows' |error| / sigma under this fit; 'out_of_group': of each group's
+    under the fit on the other groups (groups (N,) labels the windows),
+    '_equal' with each group weighing the same.  The out-of-group 68.27%
+    quantile is folded into the scale, so k = 1 for 68.27% with either.
+    """
+    fitted = fit_sigma(errors_m, sigmas_m, roughness_per_s, spread_model)
+    if multipliers == 'pooled':
+        fitted['multipliers'] = fit_multipliers(
+            calibrated_errors(errors_m, sigmas_m, roughness_per_s, fitted), levels)
+        return fitted
+    assert multipliers in MULTIPLIER_OPTIONS, f'unknown multipliers {multipliers!r}'
+    assert groups is not None and len(groups) == len(errors_m), 'need a group per window'
+    z = out_of_group_errors(errors_m, sigmas_m, roughness_per_s, spread_model, groups)
+    weights = None
+    if multipliers == 'out_of_group_equal':
+        _, inverse, counts = np.unique(np.asarray(groups), return_inverse=True,
+                                       return_counts=True)
+        weights = 1.0 / counts[inverse]
+    one_sd = fit_multipliers(z, (GAUSSIAN_1SD,), weights)[GAUSSIAN_1SD]
+    fitted['scale'] = fitted['scale'] * one_sd
+    fitted['multipliers'] = {p: k / one_sd
+                             for p, k in fit_multipliers(z, levels, weights).items()}
+    return fitted
 
 
 def _factor(roughness_per_s, gamma: float, reference: float) -> np.ndarray:
@@ -270,12 +353,15 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
               'transfer': {}, 'levels': [float(p) for p in config.levels]}
     stored = {'scale_per_frame': {}, 'interval_multipliers': {}}
     rough = {'exponent': {}, 'reference_per_s': {}}
+    labels = {name: fit_windows[name].labels[idx] for name, idx in fit_idx.items()}
+    groups = np.concatenate([[f'{name}/{label}' for label in labels[name]] for name in labels])
     for n in config.num_samples:
         parts = {name: errors_and_sigmas(ckpt.model, fit_windows[name], idx, n,
                                          config.batch_size, config.seed, fps)
                  for name, idx in fit_idx.items()}
         pooled = [np.concatenate([part[i] for part in parts.values()]) for i in range(3)]
-        fitted = fit_spread(*pooled, config.spread_model, config.levels)
+        fitted = fit_spread(*pooled, config.spread_model, config.levels, config.multipliers,
+                            groups)
         test = errors_and_sigmas(ckpt.model, test_windows, test_idx, n, config.batch_size,
                                  config.seed + 1, fps)
         z_test = test[0] / test[1]
@@ -294,16 +380,16 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
         entry['roughness_exponent'] = fitted['exponent']
         entry['roughness_reference_per_s'] = fitted['reference_per_s']
         result['by_samples'][str(n)] = entry
-        result['transfer'][str(n)] = _transfer(
-            parts, {name: fit_windows[name].labels[idx] for name, idx in fit_idx.items()},
-            config, fps)
+        result['transfer'][str(n)] = _transfer(parts, labels, config, fps)
         stored['scale_per_frame'][str(n)] = [float(v) for v in fitted['scale']]
         stored['interval_multipliers'][str(n)] = {
             f'{p:.4f}': [float(v) for v in k_p] for p, k_p in fitted['multipliers'].items()}
         rough['exponent'][str(n)] = fitted['exponent']
         rough['reference_per_s'][str(n)] = fitted['reference_per_s']
+    result['selection'] = select_recipe(result['transfer'])
     result['calibration'] = {
-        **stored, 'spread_model': config.spread_model, 'fps': fps,
+        **stored, 'spread_model': config.spread_model, 'multipliers': config.multipliers,
+        'fps': fps,
         'roughness': {**rough, 'acceleration_floor_m_s2': uncertainty.ACCELERATION_FLOOR_M_S2,
                       'speed_floor_m_s': uncertainty.SPEED_FLOOR_M_S},
         'fitted_on': list(fit_idx), 'fit_windows': result['fit_windows'],
@@ -311,43 +397,86 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
         'description': ('sigma_m (per axis) = scale_per_frame[N][t] * spread / sqrt(3) * '
                         '(r / roughness.reference_per_s[N]) ** roughness.exponent[N], r = '
                         'uncertainty.input_roughness_per_s(observed frames, fps); the '
-                        'p-interval is forecast +- interval_multipliers[N][p][t] * sigma_m')}
+                        'p-interval is forecast +- interval_multipliers[N][p][t] * sigma_m; '
+                        'multipliers: pooled (quantiles on the fit windows) or out_of_group '
+                        '(on each group under the fit on the others)')}
     if output:
         result['written'] = str(write_calibration(ckpt.path, output, result['calibration']))
     return result
 
 
+def recipes() -> Tuple[str, ...]:
+    """Return the recipe names 'spread_model/multipliers' the selection protocol compares."""
+    return tuple(f'{m}/{k}' for m in SPREAD_MODELS for k in MULTIPLIER_OPTIONS)
+
+
 def _transfer(parts: Mapping[str, Tuple], labels: Mapping[str, np.ndarray],
               config: CalibrateConfig, fps: float) -> Dict:
     """
-    Return per spread model the stated coverage of fits on part of the fit data.
+    Return per recipe the stated coverage of fits on part of the fit data.
 
-    {model: {'A->B': coverage on source B of the fit on source A (2+ sources),
+    {recipe: {'A->B': coverage on source B of the fit on source A (2+ sources),
     'held-out actions': {'mean_deviation', 'max_deviation', 'by_group'}}}:
-    each (source, action) group scored with the fit on all other groups.
+    each (source, action) group scored with the fit on all other groups,
+    out-of-group multipliers among those others only.  A recipe is left out
+    of a comparison whose fit part has too few groups for it.
     """
     out = {}
     groups = np.concatenate([[f'{name}/{label}' for label in labels[name]] for name in parts])
+    names = sorted(set(groups.tolist()))
     pooled = [np.concatenate([part[i] for part in parts.values()]) for i in range(3)]
-    for model in SPREAD_MODELS:
-        out[model] = {}
+    for recipe in recipes():
+        model, multipliers = recipe.split('/')
+        pooled_only = multipliers == 'pooled'
+        out[recipe] = {}
         for a, fit_part in parts.items():
-            fitted = fit_spread(*fit_part, model, config.levels)
+            if not pooled_only and len(set(labels[a].tolist())) < 2:
+                continue
+            fitted = fit_spread(*fit_part, model, config.levels, multipliers,
+                                np.asarray(labels[a]))
             for b, score_part in parts.items():
                 if b != a:
-                    out[model][f'{a}->{b}'] = _coverage_entry(
+                    out[recipe][f'{a}->{b}'] = _coverage_entry(
                         stated_coverage(*score_part, fitted), fps, config.horizons_ms)
+        if len(names) < (2 if pooled_only else 3):
+            continue
         by_group, deviations = {}, []
-        for group in sorted(set(groups.tolist())):
+        for group in names:
             held = groups == group
-            fitted = fit_spread(*(a[~held] for a in pooled), model, config.levels)
+            fitted = fit_spread(*(a[~held] for a in pooled), model, config.levels,
+                                multipliers, groups[~held])
             cover = stated_coverage(*(a[held] for a in pooled), fitted)
             by_group[group] = {f'{p:.4f}': float(c.mean()) for p, c in cover.items()}
             deviations += [abs(float(c.mean()) - p) for p, c in cover.items()]
-        out[model]['held-out actions'] = {'mean_deviation': float(np.mean(deviations)),
-                                          'max_deviation': float(np.max(deviations)),
-                                          'by_group': by_group}
+        out[recipe]['held-out actions'] = {'mean_deviation': float(np.mean(deviations)),
+                                           'max_deviation': float(np.max(deviations)),
+                                           'by_group': by_group}
     return out
+
+
+def select_recipe(transfer: Mapping[str, Mapping]) -> Dict[str, Any]:
+    """
+    Return the protocol's pick among the recipes of `transfer` ({N: _transfer(...)}).
+
+    The least held-out-action mean |deviation| (over groups and levels),
+    averaged over N; within 0.1 points, the least max deviation.  {'recipe',
+    'scores' {recipe: {'mean_deviation', 'max_deviation'}}}; recipe None if
+    no recipe has held-out actions.
+    """
+    scores = {}
+    for recipe in recipes():
+        held = [by_recipe[recipe]['held-out actions'] for by_recipe in transfer.values()
+                if 'held-out actions' in by_recipe.get(recipe, {})]
+        if held and len(held) == len(transfer):
+            scores[recipe] = {'mean_deviation': float(np.mean([h['mean_deviation']
+                                                               for h in held])),
+                              'max_deviation': float(np.max([h['max_deviation']
+                                                             for h in held]))}
+    if not scores:
+        return {'recipe': None, 'scores': scores}
+    best = min(round(1000 * s['mean_deviation']) for s in scores.values())
+    tied = [r for r, s in scores.items() if round(1000 * s['mean_deviation']) <= best]
+    return {'recipe': min(tied, key=lambda r: scores[r]['max_deviation']), 'scores': scores}
 
 
 def format_table(result: Dict[str, Any]) -> str:
@@ -383,14 +512,24 @@ def format_table(result: Dict[str, Any]) -> str:
         for model, pairs in models.items():
             for pair, stated in pairs.items():
                 if pair == 'held-out actions':
-                    lines.append(f'{n:>3s} {model:<10s} each action held out: mean |deviation| '
+                    lines.append(f'{n:>3s} {model:<28s} each action held out: mean |deviation| '
                                  f"{100 * stated['mean_deviation']:.1f}, max "
                                  f"{100 * stated['max_deviation']:.1f} points "
                                  f"({len(stated['by_group'])} groups)")
                     continue
                 means = ' '.join(f"{100 * v['mean']:5.1f}" for v in stated.values())
                 worst = 100 * max(v['max_deviation'] for v in stated.values())
-                lines.append(f'{n:>3s} {model:<10s} {pair:<14s} {means}   max dev {worst:4.1f}')
+                lines.append(f'{n:>3s} {model:<28s} {pair:<14s} {means}   max dev {worst:4.1f}')
+    selection = result.get('selection') or {}
+    if selection.get('scores'):
+        lines.append('selection: held-out actions, mean |deviation| averaged over N; max '
+                     '(points)')
+        for recipe, score in selection['scores'].items():
+            mark = '  <- protocol pick' if recipe == selection['recipe'] else ''
+            lines.append(f"    {recipe:<30s} {100 * score['mean_deviation']:5.1f} "
+                         f"{100 * score['max_deviation']:5.1f}{mark}")
+        config = result['config']
+        lines.append(f"configured: {config['spread_model']}/{config['multipliers']}")
     return '\n'.join(lines)
 
 
