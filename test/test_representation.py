@@ -450,9 +450,8 @@ def test_calibration_is_stored_in_the_checkpoint_and_applied(tiny, windows, tmp_
     stored = loaded.extra[uncertainty.CALIBRATION_KEY]
     assert stored['fitted_on'] == ['a', 'b'] and stored['spread_model'] == 'roughness'
     assert stored['multipliers'] == 'pooled'
-    scale = uncertainty.calibration_scale(loaded.extra, 12)  # the closest fitted N is 16
+    scale = uncertainty.spread_calibration(loaded.extra, 12).scale_per_frame  # N = 16's
     assert scale.tolist() == pytest.approx(stored['scale_per_frame']['16'])
-    assert uncertainty.calibration_scale(checkpoint.load(tiny).extra, 8) is None
     assert uncertainty.spread_calibration(checkpoint.load(tiny).extra, 8) is None
     k = uncertainty.interval_multipliers(loaded.extra, 12)
     assert sorted(k) == pytest.approx([0.5, calibration.GAUSSIAN_1SD, 0.9,

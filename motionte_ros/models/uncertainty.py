@@ -154,12 +154,6 @@ def spread_calibration(extra: Optional[Mapping], num_samples: int
         interval_multipliers=interval_multipliers(extra, num_samples))
 
 
-def calibration_scale(extra: Optional[Mapping], num_samples: int) -> Optional[torch.Tensor]:
-    """Return the per-frame scale s_t (T_out,) fitted for the closest N, or None if none."""
-    scale = _fitted(extra, 'scale_per_frame', num_samples)
-    return None if scale is None else torch.tensor(scale, dtype=torch.float32)
-
-
 def interval_multipliers(extra: Optional[Mapping], num_samples: int
                          ) -> Optional[Dict[float, torch.Tensor]]:
     """
