@@ -7,6 +7,8 @@ include_expmap: true      # the CMU exp-map benchmark's recordings (copies of CM
 min_recordings: 2         # a class needs a training and a validation recording outside test
 val_fraction: 0.25        # recordings of each class and of 'other' held out for validation
 feature: bottleneck       # encoder layer classified
+history_s: 0.17           # its windows of the last 0.17 s pooled (chosen on validation)
+history_pool: mean        # their mean
 train_stride_frames: 2
 eval_stride_frames: 2
 max_windows_per_class: 3000

@@ -41,11 +41,12 @@ _EVIDENCE_FLOOR = 1e-6  # no window rules a state out for good
 class LabelFilterConfig:
     """The switching prior and evidence weight of the label filter (docs/representation.md)."""
 
-    # Chosen on the validation split with bench/bench_labels.py (docs/representation.md):
-    # the quickest to follow a change among the settings with under 1 change per 10 s.
+    # Chosen on the validation split with bench/bench_labels.py, for the shipped classifier
+    # (history_s 0.17, docs/representation.md): the quickest to follow a change among the
+    # settings with at most 1 change per 10 s.
     switch_rate_hz: float = 5.0        # switching prior: label switches per second
-    evidence_interval_s: float = 0.05  # span of windows that counts as one observation
-    hysteresis: float = 10.0           # the label changes when another's belief is this x its
+    evidence_interval_s: float = 0.03  # span of windows that counts as one observation
+    hysteresis: float = 4.0            # the label changes when another's belief is this x its
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""

@@ -42,6 +42,7 @@ from motionte_ros import skeleton
 from motionte_ros import trackers
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.label_filter import LabelFilterConfig
+from motionte_ros.models.classifier import FeatureHistory
 from motionte_ros.models.uncertainty import calibrated_mc_dropout_predict
 from motionte_ros.models.uncertainty import calibration_scale
 import numpy as np
@@ -176,10 +177,12 @@ class _Body:
         self.dirty = False
         self.observed_m = np.full((_J, 3), np.nan)
         self.labels: Optional[label_filter.LabelFilter] = None  # made by the first label
+        self.history: Optional[FeatureHistory] = None  # the classifier's recent features
 
     def reset(self, frame_id: str) -> None:
         self.frame_id = frame_id
         self.labels = None
+        self.history = None
         self.count = 0
         self.frames = 0
         self.mean_m[:] = 0.0
@@ -537,9 +540,8 @@ class Predictor:
         self.counts['forecasts'] += len(due)
         probs = None
         if self.config.classify:
-            clf = self.checkpoint.classifier
-            with torch.inference_mode():
-                probs = clf.probabilities(feats[self.checkpoint.classifier_feature]).numpy()
+            probs = self._classify([body for _, body in due],
+                                   feats[self.checkpoint.classifier_feature].numpy())
         actions = self._actions([body for _, body in due], probs)
         root = roots_m[:, -1]  # (B, 3)
         if self.config.extrapolate_root:
@@ -566,6 +568,17 @@ class Predictor:
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
+
+    def _classify(self, bodies: Sequence[_Body], features: np.ndarray) -> np.ndarray:
+        """Return calibrated probabilities (B, M) of each body's pooled recent features (B, D)."""
+        clf = self.checkpoint.classifier
+        pooled = []
+        for body, feature in zip(bodies, features):
+            if body.history is None:
+                body.history = FeatureHistory(clf.config.history_s, clf.config.history_pool)
+            pooled.append(body.history.push(body.last_stamp_ns, feature))
+        with torch.inference_mode():
+            return clf.probabilities(torch.from_numpy(np.stack(pooled))).numpy()
 
     def _actions(self, bodies: Sequence[_Body], probs: Optional[np.ndarray]
                  ) -> List[Optional[label_filter.ActionLabel]]:

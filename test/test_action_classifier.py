@@ -20,7 +20,8 @@ import os
 from pathlib import Path
 
 from motionte_ros import checkpoint, skeleton
-from motionte_ros.models.classifier import decide
+from motionte_ros.models.classifier import ClassifierConfig, decide, FeatureHistory
+from motionte_ros.models.classifier import pool_history
 from motionte_ros.predictor import Predictor, PredictorConfig
 from motionte_ros.representation import action_classifier as ac
 from motionte_ros.representation import corpus
@@ -125,6 +126,68 @@ def test_classifier_is_calibrated_and_written_into_a_self_describing_checkpoint(
     with torch.no_grad():
         expected = torch.softmax(loaded.classifier(x) / clf.temperature, dim=-1)
     torch.testing.assert_close(loaded.classifier.probabilities(x), expected)
+
+
+def test_feature_history_pools_the_last_seconds_by_time_not_by_count():
+    history = FeatureHistory(0.1)
+    ms = 1_000_000
+    np.testing.assert_allclose(history.push(0, [1.0, 10.0]), [1.0, 10.0])
+    np.testing.assert_allclose(history.push(50 * ms, [3.0, 30.0]), [2.0, 20.0])
+    # The window at 0 ms is 0.1 s old at 100 ms: no longer in (0, 100] ms.
+    np.testing.assert_allclose(history.push(100 * ms, [5.0, 50.0]), [4.0, 40.0])
+    # A gap longer than the history leaves only the newest window.
+    np.testing.assert_allclose(history.push(400 * ms, [7.0, 70.0]), [7.0, 70.0])
+    with pytest.raises(ValueError, match='not after'):
+        history.push(400 * ms, [0.0, 0.0])
+    last = FeatureHistory(0.1, 'mean_last')
+    last.push(0, [2.0])
+    np.testing.assert_allclose(last.push(50 * ms, [4.0]), [3.0, 4.0])
+    single = FeatureHistory(0.0)
+    single.push(0, [2.0])
+    np.testing.assert_allclose(single.push(1, [4.0]), [4.0])  # history 0: the window alone
+    # The same span at 60 and at 20 windows per second: constant features pool the same.
+    rates = [pool_history(np.arange(n) * (10 ** 9 // n), np.ones((n, 3)), 0.25)[-1]
+             for n in (60, 20)]
+    np.testing.assert_allclose(rates[0], rates[1])
+    with pytest.raises(ValueError, match='history_pool'):
+        ClassifierConfig(history_pool='median')
+    with pytest.raises(ValueError, match='history_s'):
+        ac.ClassifierTrainConfig(history_s=-1.0)
+
+
+def test_a_classifier_with_history_pools_in_training_and_in_the_predictor(
+        tiny_checkpoint, tmp_path):
+    config = ac.ClassifierTrainConfig(epochs=5, train_stride_frames=4, eval_stride_frames=4,
+                                      history_s=0.2, history_pool='mean_last',
+                                      num_threads=1)
+    out = tmp_path / 'with_history.pt'
+    ac.run(tiny_checkpoint, config, output=out, recordings=_corpus(), fps=FPS)
+    loaded = checkpoint.load(out)
+    clf = loaded.classifier
+    assert (clf.config.history_s, clf.config.history_pool) == (0.2, 'mean_last')
+    width = checkpoint.load(tiny_checkpoint).model.features(
+        torch.zeros(1, loaded.input_frames, 24, 3))[clf.config.feature].shape[1]
+    assert clf.config.input_units == 2 * width  # the mean, then the newest window
+    predictor = Predictor(loaded, PredictorConfig(classify=True, smooth_labels=False,
+                                                  feature_layers=(clf.config.feature,)))
+    poses = _corpus()[0].positions_m + skeleton.rest_pose_m()
+    stamps, feats, probs = [], [], []
+    for i, pose in enumerate(poses[:60]):
+        stamp = 10 ** 9 + int(i * 1e9 / FPS)
+        predictor.add_frame('b', stamp, 'world', skeleton.JOINT_NAMES, pose)
+        for o in predictor.step(stamp):
+            stamps.append(o.stamp_ns)
+            feats.append(o.features[clf.config.feature])
+            probs.append(o.action_probabilities)
+    pooled = pool_history(np.array(stamps), np.stack(feats), 0.2, 'mean_last')
+    with torch.no_grad():
+        expected = clf.probabilities(torch.from_numpy(pooled)).numpy()
+    np.testing.assert_allclose(np.stack(probs), expected, atol=1e-5)
+    # Not the single window's classification: the history enters.
+    single = pool_history(np.array(stamps), np.stack(feats), 0.0, 'mean_last')
+    with torch.no_grad():
+        alone = clf.probabilities(torch.from_numpy(single)).numpy()
+    assert np.abs(np.stack(probs)[-1] - alone[-1]).max() > 1e-4
 
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):

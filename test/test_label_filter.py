@@ -52,7 +52,10 @@ def test_one_update_by_hand():
 
 
 def test_a_brief_flicker_does_not_change_the_label_but_a_lasting_change_does():
-    f = LabelFilter(3)
+    # A slow prior with a strong hysteresis (the default leaves brief flickers to the
+    # classifier's pooled history, models/classifier.FeatureHistory).
+    f = LabelFilter(3, LabelFilterConfig(switch_rate_hz=5.0, evidence_interval_s=0.05,
+                                         hysteresis=10.0))
     a, b = np.array([0.8, 0.1, 0.1]), np.array([0.1, 0.8, 0.1])
     stamps = T0_NS + PERIOD_NS * np.arange(600)
     labels = []

@@ -14,6 +14,7 @@
 
 """The pure online predictor against the model called directly, and its bad-input handling."""
 
+import copy
 import dataclasses
 from pathlib import Path
 
@@ -248,6 +249,37 @@ def test_features_actions_and_uncertainty(loaded):
     assert out.uncertainty_m.max() > 0
     # Uncertainty does not change the deterministic forecast.
     np.testing.assert_allclose(out.forecast_m, _direct(loaded.model, window), atol=1e-5)
+
+
+def test_the_classifier_pools_a_bodys_recent_windows_and_a_reset_restarts_them(loaded):
+    clf = copy.deepcopy(loaded.classifier)
+    clf.config = dataclasses.replace(clf.config, history_s=1.0)
+    pooling = dataclasses.replace(loaded, classifier=clf)
+    feature = loaded.classifier_feature
+    predictor = Predictor(pooling, PredictorConfig(classify=True, smooth_labels=False,
+                                                   feature_layers=(feature,)))
+    stamps = np.concatenate([_grid_ns(30), _grid_ns(30, start=T0_NS + 2 * 10 ** 9)])
+    poses = _motion((stamps - T0_NS) / 1e9, seed=3)
+    outs = []
+    for stamp, pose in zip(stamps, poses):
+        predictor.add_frame('b', int(stamp), 'world', NAMES, pose)
+        outs += predictor.step(int(stamp))
+    assert predictor.counters()['reset_gap'] == 1
+
+    def probs(x):
+        with torch.no_grad():
+            return clf.probabilities(torch.from_numpy(np.float32(x))).numpy()
+    before = [o for o in outs if o.stamp_ns < stamps[30]]
+    after = [o for o in outs if o.stamp_ns >= stamps[30]]
+    mean_before = np.mean([o.features[feature] for o in before], axis=0)
+    np.testing.assert_allclose(before[-1].action_probabilities, probs(mean_before[None])[0],
+                               atol=1e-5)
+    # After the gap the history holds only the windows since the reset.
+    np.testing.assert_allclose(after[0].action_probabilities,
+                               probs(after[0].features[feature][None])[0], atol=1e-5)
+    mean_after = np.mean([o.features[feature] for o in after], axis=0)
+    np.testing.assert_allclose(after[-1].action_probabilities, probs(mean_after[None])[0],
+                               atol=1e-5)
 
 
 def test_config_that_does_not_fit_the_checkpoint_is_rejected(loaded):

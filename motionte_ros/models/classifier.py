@@ -16,10 +16,14 @@
 The N-50-20-M action classifier on a temporal encoder's features (softmax over classes).
 
 Its config describes it: the class names, the temperature that calibrates
-its softmax (fitted on validation, `motionte classifier`) and the threshold
-below which the calibrated top probability publishes `unknown_label`.
+its softmax (fitted on validation, `motionte classifier`), the threshold
+below which the calibrated top probability publishes `unknown_label`, and
+the temporal context of its input: the feature of every window of the last
+`history_s` seconds, pooled (FeatureHistory, the one implementation that
+training and the Predictor share).
 """
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
@@ -27,6 +31,10 @@ import numpy as np
 import torch
 from torch import nn
 import torch.nn.functional as F
+
+NS_PER_S = 1_000_000_000
+# How the windows of the history are pooled: their mean; or the mean, then the newest window.
+HISTORY_POOLS: Tuple[str, ...] = ('mean', 'mean_last')
 
 
 @dataclass(frozen=True)
@@ -41,9 +49,16 @@ class ClassifierConfig:
     temperature: float = 1.0               # logits are divided by it (1 = uncalibrated)
     unknown_threshold: float = 0.0         # calibrated top probability below it: unknown
     unknown_label: str = 'unknown'         # the label published then
+    history_s: float = 0.0                 # windows ending this far back are pooled; 0: one
+    history_pool: str = 'mean'             # HISTORY_POOLS: how those windows are pooled
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
+        if not self.history_s >= 0:
+            raise ValueError(f'ClassifierConfig: history_s must be >= 0, got {self.history_s}')
+        if self.history_pool not in HISTORY_POOLS:
+            raise ValueError(f'ClassifierConfig: history_pool must be one of {HISTORY_POOLS}, '
+                             f'got {self.history_pool!r}')
         if self.class_names and len(self.class_names) != self.num_classes:
             raise ValueError(f'ClassifierConfig: {len(self.class_names)} class_names for '
                              f'num_classes={self.num_classes}')
@@ -87,6 +102,60 @@ class ActionClassifier(nn.Module):
     def probabilities(self, features: torch.Tensor) -> torch.Tensor:
         """Return the calibrated softmax over classes (logits / temperature), (B, M)."""
         return torch.softmax(self.forward(features) / self.config.temperature, dim=-1)
+
+
+class FeatureHistory:
+    """
+    One body's recent encoder features, kept by time, pooled into the classifier's input.
+
+    push() adds a window's feature (D,) at its stamp and returns the pool of
+    every window with a stamp in (stamp - history_s, stamp]: their mean
+    (D,), or for 'mean_last' the mean then the newest feature (2 D,).
+    Kept by time, not by count, so a stream at any window rate pools the
+    same span.  Stamps must increase (a new history after a reset).
+    """
+
+    def __init__(self, history_s: float = 0.0, pool: str = 'mean'):
+        """Pool the windows of the last `history_s` seconds with `pool` (HISTORY_POOLS)."""
+        if pool not in HISTORY_POOLS:
+            raise ValueError(f'history pool must be one of {HISTORY_POOLS}, got {pool!r}')
+        self.history_ns = int(round(history_s * NS_PER_S))
+        self.pool = pool
+        self._stamps_ns: deque = deque()
+        self._features: deque = deque()
+        self._sum: Optional[np.ndarray] = None  # float64 sum of the kept features
+
+    def push(self, stamp_ns: int, feature: np.ndarray) -> np.ndarray:
+        """Add one window's feature (D,) at `stamp_ns`; return the pooled input (float32)."""
+        feature = np.asarray(feature, dtype=np.float64).reshape(-1)
+        if self._stamps_ns and stamp_ns <= self._stamps_ns[-1]:
+            raise ValueError(f'FeatureHistory: stamp {stamp_ns} ns is not after '
+                             f'{self._stamps_ns[-1]} ns')
+        while self._stamps_ns and self._stamps_ns[0] <= stamp_ns - self.history_ns:
+            self._stamps_ns.popleft()
+            self._sum -= self._features.popleft()
+        if not self._stamps_ns:
+            self._sum = np.zeros_like(feature)  # no drift carried across an emptied history
+        self._stamps_ns.append(int(stamp_ns))
+        self._features.append(feature)
+        self._sum += feature
+        mean = self._sum / len(self._features)
+        pooled = mean if self.pool == 'mean' else np.concatenate([mean, feature])
+        return pooled.astype(np.float32)
+
+
+def pool_history(stamps_ns: np.ndarray, features: np.ndarray, history_s: float = 0.0,
+                 pool: str = 'mean') -> np.ndarray:
+    """Return the pooled inputs (N, D or 2 D) of one stream's features (N, D) at stamps (N,)."""
+    features = np.asarray(features)
+    assert features.ndim == 2 and len(features) == len(stamps_ns), \
+        f'expected (N, D) features and N stamps, got {features.shape} and {len(stamps_ns)}'
+    history = FeatureHistory(history_s, pool)
+    width = features.shape[1] * (1 if pool == 'mean' else 2)
+    out = np.empty((len(features), width), dtype=np.float32)
+    for i, (stamp, feature) in enumerate(zip(stamps_ns, features)):
+        out[i] = history.push(int(stamp), feature)
+    return out
 
 
 def decide(probabilities: np.ndarray, unknown_threshold: float) -> np.ndarray:

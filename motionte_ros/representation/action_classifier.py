@@ -26,9 +26,11 @@ recordings; of each class and of the 'other' trials a quarter of the
 recordings (at least one) is the validation split, the rest trains.  The
 N-50-20-M classifier (models/classifier.py) trains on the encoder's
 `feature` layer of the window ending at every `train_stride_frames`-th
-frame, with the 'other' training windows pushed towards a uniform output
-(outlier exposure).  On validation a temperature is fitted (least negative
-log-likelihood of the classes' windows) and the unknown threshold is the
+frame, pooled over the windows of the last `history_s` seconds as the
+Predictor pools them (models/classifier.FeatureHistory), with the 'other'
+training windows pushed towards a uniform output (outlier exposure).
+On validation a temperature is fitted (least negative log-likelihood of
+the classes' windows) and the unknown threshold is the
 smallest that turns `unknown_target` of the 'other' windows into unknown.
 Reported per split and class: accuracy (unknown counts as wrong), the
 confusion matrix (unknown as last column), the expected calibration error
@@ -46,7 +48,8 @@ from typing import Any, Dict, Sequence, Tuple
 from motionte_ros import checkpoint, cpu
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
-from motionte_ros.models.classifier import decide, fit_classifier
+from motionte_ros.models.classifier import decide, fit_classifier, HISTORY_POOLS, NS_PER_S
+from motionte_ros.models.classifier import pool_history
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import cap_per_class, layer_features
 import numpy as np
@@ -64,6 +67,8 @@ class ClassifierTrainConfig:
     min_recordings: int = 2              # non-test recordings a class needs (train + val)
     val_fraction: float = 0.25           # recordings of each class (and of 'other') validated
     feature: str = 'bottleneck'          # encoder layer classified
+    history_s: float = 0.0               # its windows of this many seconds pooled; 0: one
+    history_pool: str = 'mean'           # how (models/classifier.HISTORY_POOLS)
     train_stride_frames: int = 2         # frames between training windows of a recording
     eval_stride_frames: int = 2          # frames between scored windows
     max_windows_per_class: int = 3000    # seeded cap on training windows per class
@@ -83,6 +88,11 @@ class ClassifierTrainConfig:
             raise ValueError(f'val_fraction must lie in (0, 1), got {self.val_fraction}')
         if not 0.0 <= self.unknown_target < 1.0:
             raise ValueError(f'unknown_target must lie in [0, 1), got {self.unknown_target}')
+        if not self.history_s >= 0:
+            raise ValueError(f'history_s must be >= 0, got {self.history_s}')
+        if self.history_pool not in HISTORY_POOLS:
+            raise ValueError(f'history_pool must be one of {HISTORY_POOLS}, got '
+                             f'{self.history_pool!r}')
         if self.min_recordings < 2:
             raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
 
@@ -179,9 +189,23 @@ def report(probs: np.ndarray, classes: np.ndarray, class_names: Sequence[str],
 
 
 def _windows(recordings, indices, input_frames: int, stride: int):
-    """Return windows (N, T, 24, 3) ending at every `stride`-th frame, and their owners (N,)."""
+    """Return windows (N, T, 24, 3) ending at every `stride`-th frame, owners and ends (N,)."""
     x, _, owner = corpus.step_windows(recordings, indices, input_frames, input_frames, 0, stride)
-    return x, owner
+    ends = [corpus.window_ends(recordings[i].num_frames, input_frames - 1,
+                               recordings[i].num_frames, stride) for i in indices]
+    return x, owner, np.concatenate(ends) if ends else np.zeros(0, np.int64)
+
+
+def pooled_features(features: np.ndarray, owner: np.ndarray, end_frames: np.ndarray,
+                    fps: float, history_s: float, pool: str) -> np.ndarray:
+    """Return each window's classifier input (N, D'): its recording's history pooled."""
+    out = np.empty((len(features), features.shape[1] * (1 if pool == 'mean' else 2)),
+                   dtype=np.float32)
+    for rec in np.unique(owner):
+        idx = np.flatnonzero(owner == rec)
+        stamps_ns = np.round(end_frames[idx] * (NS_PER_S / fps)).astype(np.int64)
+        out[idx] = pool_history(stamps_ns, features[idx], history_s, pool)
+    return out
 
 
 def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig(),
@@ -203,8 +227,10 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     for name in SPLITS:
         used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
         stride = config.train_stride_frames if name == 'train' else config.eval_stride_frames
-        x, owner = _windows(recordings, used, ckpt.input_frames, stride)
-        feats[name] = layer_features(ckpt.model, x, (config.feature,))[config.feature]
+        x, owner, ends = _windows(recordings, used, ckpt.input_frames, stride)
+        feats[name] = pooled_features(
+            layer_features(ckpt.model, x, (config.feature,))[config.feature], owner, ends,
+            ckpt.fps, config.history_s, config.history_pool)
         window_classes[name] = classes[owner] if len(owner) else np.zeros(0, np.int64)
     y_tr = window_classes['train']
     keep = cap_per_class(y_tr[y_tr >= 0], config.max_windows_per_class, config.seed)
@@ -224,7 +250,8 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     threshold = choose_threshold(probs['val'][y_va == -1].max(axis=1)
                                  if (y_va == -1).any() else np.zeros(0), config.unknown_target)
     clf.config = dataclasses.replace(clf.config, temperature=temperature,
-                                     unknown_threshold=threshold)
+                                     unknown_threshold=threshold, history_s=config.history_s,
+                                     history_pool=config.history_pool)
     result = {'config': to_dict(config), 'checkpoint': str(ckpt.path),
               'classes': list(class_names), 'unknown_label': clf.config.unknown_label,
               'temperature': temperature, 'unknown_threshold': threshold,
@@ -271,8 +298,10 @@ def write_classifier(source, destination, classifier, summary: Dict[str, Any],
 def format_table(result: Dict[str, Any]) -> str:
     """Return the per-class table of the test and validation splits and the confusion matrix."""
     classes = result['classes']
+    history = result['config'].get('history_s', 0.0)
     lines = [f"classes {', '.join(classes)} + {result['unknown_label']}; temperature "
-             f"{result['temperature']:.3g}, unknown below {result['unknown_threshold']:.3f}",
+             f"{result['temperature']:.3g}, unknown below {result['unknown_threshold']:.3f}; "
+             f"history {history:g} s ({result['config'].get('history_pool', 'mean')})",
              f"{'split':<5} {'class':<18}{'windows':>8}{'accuracy':>9}{'unknown':>8}"
              f"{'ECE':>7}"]
     for name in ('val', 'test'):
