@@ -31,10 +31,17 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Sequence, Tuple
 
-from motionte_ros.models.classifier import decide
 import numpy as np
 
 _EVIDENCE_FLOOR = 1e-6  # no window rules a state out for good
+
+
+def decide(probabilities: np.ndarray, unknown_threshold: float) -> np.ndarray:
+    """Return class indices (B,) of probabilities (B, M); M (unknown) where the top < threshold."""
+    probabilities = np.asarray(probabilities)
+    best = probabilities.argmax(axis=-1)
+    return np.where(probabilities.max(axis=-1) < unknown_threshold,
+                    probabilities.shape[-1], best)
 
 
 @dataclass(frozen=True)

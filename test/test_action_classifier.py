@@ -20,7 +20,8 @@ import os
 from pathlib import Path
 
 from motionte_ros import checkpoint, skeleton
-from motionte_ros.models.classifier import ClassifierConfig, decide, FeatureHistory
+from motionte_ros.label_filter import decide
+from motionte_ros.models.classifier import ClassifierConfig, FeatureHistory
 from motionte_ros.models.classifier import pool_history
 from motionte_ros.predictor import Predictor, PredictorConfig
 from motionte_ros.representation import action_classifier as ac

@@ -17,6 +17,8 @@
 import json
 from pathlib import Path
 import signal
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -212,3 +214,13 @@ def test_the_evaluator_publishes_running_errors_of_forecasts(tmp_path):
     assert '15.0' in table and 'zero_velocity' in table
     png = demo.plot_report(written, tmp_path / 'demo.png')
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b'\x89PNG'
+
+
+def test_the_replay_node_does_not_import_torch():
+    # The replay node reads files and publishes skeletons: torch would cost it ~2 s of
+    # start-up and ~500 MiB of resident memory for nothing.
+    code = ('import sys, motionte_ros.ros.replay_node, motionte_ros.ros.conversions; '
+            'print(sorted(m for m in sys.modules if m == "torch" or m.startswith("torch.")))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip() == '[]', out.stdout[:300]

@@ -158,14 +158,6 @@ def pool_history(stamps_ns: np.ndarray, features: np.ndarray, history_s: float =
     return out
 
 
-def decide(probabilities: np.ndarray, unknown_threshold: float) -> np.ndarray:
-    """Return class indices (B,) of probabilities (B, M); M (unknown) where the top < threshold."""
-    probabilities = np.asarray(probabilities)
-    best = probabilities.argmax(axis=-1)
-    return np.where(probabilities.max(axis=-1) < unknown_threshold,
-                    probabilities.shape[-1], best)
-
-
 def fit_classifier(features: np.ndarray, labels: np.ndarray, num_classes: int,
                    hidden_units: Tuple[int, ...] = (50, 20), epochs: int = 40,
                    lr: float = 3e-3, batch_size: int = 256, seed: int = 0,

@@ -48,7 +48,8 @@ from typing import Any, Dict, Sequence, Tuple
 from motionte_ros import checkpoint, cpu
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
-from motionte_ros.models.classifier import decide, fit_classifier, HISTORY_POOLS, NS_PER_S
+from motionte_ros.label_filter import decide
+from motionte_ros.models.classifier import fit_classifier, HISTORY_POOLS, NS_PER_S
 from motionte_ros.models.classifier import pool_history
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import cap_per_class, layer_features
