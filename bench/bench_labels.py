@@ -28,10 +28,7 @@ Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
   all (changes after the first published label; duration from it);
 * two-action clips: the first `--segment-s` seconds of one recording of a
   class followed by those of a recording of another class (one recording
-  per class, every ordered pair), as one body without a gap, the second
-  turned about the vertical so that the person faces at the change the way
-  the first recording ends (a person who changes action does not spin round
-  in one frame; --no-keep-heading concatenates as recorded); the delay is
+  per class, every ordered pair), as one body without a gap; the delay is
   the time from the change until the label is first the new class ('not
   followed' when it never is before the clip ends); 'recognised' pairs are
   those where the raw label is the new class in most windows after the change.
@@ -42,7 +39,6 @@ Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
 
 import argparse
 import dataclasses
-import math
 import sys
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -92,20 +88,6 @@ def smooth(times_s: np.ndarray, probs: np.ndarray, labels: Sequence[str], thresh
     return out
 
 
-def heading_rad(pose_m: np.ndarray) -> float:
-    """Return the yaw (rad, about +Z) of a pose's (24, 3) right-to-left hip direction."""
-    left = pose_m[skeleton.JOINT_INDEX['left_hip']] - pose_m[skeleton.JOINT_INDEX['right_hip']]
-    return math.atan2(left[1], left[0])
-
-
-def continue_heading(first_m: np.ndarray, second_m: np.ndarray) -> np.ndarray:
-    """Return root-relative poses second_m (F, 24, 3) turned about +Z to face as first_m[-1]."""
-    yaw = heading_rad(first_m[-1]) - heading_rad(second_m[0])
-    c, s = math.cos(yaw), math.sin(yaw)
-    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], dtype=second_m.dtype)
-    return second_m @ rotation.T
-
-
 def changes(labels: List[str]) -> int:
     """Return how often consecutive labels differ."""
     return sum(a != b for a, b in zip(labels[:-1], labels[1:]))
@@ -146,8 +128,7 @@ def load(split: str, ckpt, data=None):
 
 
 def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
-        data=None, max_seconds: float = 0.0, sweep: Sequence[LabelFilterConfig] = (),
-        keep_heading: bool = True) -> Dict:
+        data=None, max_seconds: float = 0.0, sweep: Sequence[LabelFilterConfig] = ()) -> Dict:
     """Replay a split's recordings and two-action clips; return the measurements."""
     recordings, fps = load(split, ckpt, data)
     config = PredictorConfig(classify=True, smooth_labels=True, label_filter=filter_config)
@@ -177,10 +158,7 @@ def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
         for b, (name_b, poses_b) in sorted(longest.items()):
             if a == b:
                 continue
-            second = poses_b[:frames]
-            if keep_heading:
-                second = continue_heading(poses_a[:frames], second)
-            clip = np.concatenate([poses_a[:frames], second])
+            clip = np.concatenate([poses_a[:frames], poses_b[:frames]])
             times, raw, _, probs = stream_labels(Predictor(ckpt, config), clip, fps, 'pair')
             pairs.append({'first': name_a, 'second': name_b, 'from': a, 'to': b,
                           'change_s': min(frames, len(poses_a)) / fps})
@@ -209,8 +187,7 @@ def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
 
     scored_singles, scored_pairs = score(filter_config)
     result = {'split': split, 'fps': fps, 'filter': dataclasses.asdict(filter_config),
-              'segment_s': segment_s, 'keep_heading': keep_heading,
-              'max_seconds': max_seconds, 'singles': scored_singles,
+              'segment_s': segment_s, 'max_seconds': max_seconds, 'singles': scored_singles,
               'pairs': scored_pairs, 'summary': summarise(scored_singles, scored_pairs),
               'sweep': []}
     for cfg in sweep:
@@ -306,8 +283,6 @@ def main(argv=None) -> int:
                         help='... and evidence intervals (every combination)')
     parser.add_argument('--sweep-hysteresis', type=float, nargs='*',
                         default=[LabelFilterConfig.hysteresis], help='... and hysteresis')
-    parser.add_argument('--no-keep-heading', dest='keep_heading', action='store_false',
-                        help='two-action clips as recorded (the heading may jump at the change)')
     parser.add_argument('--hysteresis', type=float, default=LabelFilterConfig.hysteresis)
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
@@ -320,7 +295,7 @@ def main(argv=None) -> int:
     result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
                                                      args.evidence_interval_s, args.hysteresis),
                  args.segment_s, data={'data_root': args.data} if args.data else None,
-                 max_seconds=args.max_seconds, sweep=sweep, keep_heading=args.keep_heading)
+                 max_seconds=args.max_seconds, sweep=sweep)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))
     if args.json:

@@ -229,14 +229,6 @@ def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tm
     assert bench.changes(['a', 'a', 'b', 'b', 'a']) == 2
     assert bench.first_time(np.array([0.0, 1.0, 2.0]), ['a', 'b', 'b'], 'b', 0.5) == 0.5
     assert bench.first_time(np.array([0.0, 1.0]), ['a', 'a'], 'b', 0.0) is None
-    # The second recording of a pair is turned to face as the first ends, about +Z only.
-    rest = np.asarray(skeleton.rest_pose_m(), dtype=np.float64)
-    yaw = np.deg2rad(70.0)
-    turn = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
-    turned = bench.continue_heading(rest[None] @ turn.T, rest[None])
-    assert bench.heading_rad(turned[0]) == pytest.approx(bench.heading_rad(rest) + yaw)
-    np.testing.assert_allclose(turned[0, :, 2], rest[:, 2])
-    np.testing.assert_allclose(np.linalg.norm(turned[0], axis=-1), np.linalg.norm(rest, axis=-1))
     out = tmp_path / 'with_classifier.pt'
     ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(epochs=20, train_stride_frames=4,
                                                      eval_stride_frames=4, num_threads=1),
