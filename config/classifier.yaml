@@ -9,6 +9,7 @@ val_fraction: 0.25        # recordings of each class and of 'other' held out for
 feature: bottleneck       # encoder layer classified
 history_s: 0.17           # its windows of the last 0.17 s pooled (chosen on validation)
 history_pool: mean        # their mean
+mean_pose_swaps: 0        # copies of each training recording under another's mean pose
 train_stride_frames: 2
 eval_stride_frames: 2
 max_windows_per_class: 3000

@@ -14,6 +14,7 @@
 
 """`motionte classifier`: split, calibration, unknown threshold, the checkpoint it writes."""
 
+import dataclasses
 import json
 import math
 import os
@@ -189,6 +190,27 @@ def test_a_classifier_with_history_pools_in_training_and_in_the_predictor(
     with torch.no_grad():
         alone = clf.probabilities(torch.from_numpy(single)).numpy()
     assert np.abs(np.stack(probs)[-1] - alone[-1]).max() > 1e-4
+
+
+def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(tiny_checkpoint):
+    recs = [dataclasses.replace(r, mean_pose_m=r.mean_pose_m + np.float32(0.01 * k))
+            for k, r in enumerate(_corpus()[:3])]
+    copies = ac.swap_mean_poses(recs, 2, seed=0)
+    assert len(copies) == 6 and ac.swap_mean_poses(recs[:1], 2, seed=0) == []
+    for k, copy in enumerate(copies):
+        rec = recs[k % 3]
+        assert copy.name == rec.name and copy.label == rec.label
+        # The same poses, minus another recording's mean pose.
+        np.testing.assert_allclose(copy.positions_m + copy.mean_pose_m,
+                                   rec.positions_m + rec.mean_pose_m, atol=1e-6)
+        assert not np.allclose(copy.mean_pose_m, rec.mean_pose_m)
+        assert any(np.array_equal(copy.mean_pose_m, r.mean_pose_m) for r in recs)
+    with pytest.raises(ValueError, match='mean_pose_swaps'):
+        ac.ClassifierTrainConfig(mean_pose_swaps=-1)
+    result = ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(
+        epochs=2, train_stride_frames=8, eval_stride_frames=8, mean_pose_swaps=1,
+        num_threads=1), recordings=_corpus(), fps=FPS)
+    assert result['config']['mean_pose_swaps'] == 1 and result['val']['windows'] > 0
 
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):

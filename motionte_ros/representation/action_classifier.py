@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 import sys
-from typing import Any, Dict, Sequence, Tuple
+from typing import Any, Dict, List, Sequence, Tuple
 
 from motionte_ros import checkpoint, cpu
 from motionte_ros.config import load_yaml, to_dict, write_json
@@ -70,6 +70,9 @@ class ClassifierTrainConfig:
     feature: str = 'bottleneck'          # encoder layer classified
     history_s: float = 0.0               # its windows of this many seconds pooled; 0: one
     history_pool: str = 'mean'           # how (models/classifier.HISTORY_POOLS)
+    # Training copies of each recording normalised with another training recording's mean
+    # pose: after a change of action the Predictor's running mean is still the last one's.
+    mean_pose_swaps: int = 0
     train_stride_frames: int = 2         # frames between training windows of a recording
     eval_stride_frames: int = 2          # frames between scored windows
     max_windows_per_class: int = 3000    # seeded cap on training windows per class
@@ -96,6 +99,8 @@ class ClassifierTrainConfig:
                              f'{self.history_pool!r}')
         if self.min_recordings < 2:
             raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
+        if self.mean_pose_swaps < 0:
+            raise ValueError(f'mean_pose_swaps must be >= 0, got {self.mean_pose_swaps}')
 
 
 def split_corpus(recordings: Sequence[corpus.LabelledRecording], config: ClassifierTrainConfig
@@ -189,6 +194,30 @@ def report(probs: np.ndarray, classes: np.ndarray, class_names: Sequence[str],
         else float('nan')}
 
 
+def swap_mean_poses(recordings: Sequence[corpus.LabelledRecording], copies: int, seed: int
+                    ) -> List[corpus.LabelledRecording]:
+    """
+    Return `copies` copies of each recording, each normalised with another one's mean pose.
+
+    Copy c of recording i (in order c, then i) holds the same poses minus the
+    mean pose of a seeded other recording j != i.
+    """
+    if len(recordings) < 2:
+        return []
+    rng = np.random.default_rng(seed)
+    n = len(recordings)
+    out = []
+    for _ in range(copies):
+        for i, rec in enumerate(recordings):
+            j = int(rng.integers(n - 1))
+            j += j >= i  # any other recording
+            donor = recordings[j].mean_pose_m
+            out.append(dataclasses.replace(
+                rec, positions_m=(rec.positions_m + rec.mean_pose_m - donor).astype(np.float32),
+                mean_pose_m=donor))
+    return out
+
+
 def _windows(recordings, indices, input_frames: int, stride: int):
     """Return windows (N, T, 24, 3) ending at every `stride`-th frame, owners and ends (N,)."""
     x, _, owner = corpus.step_windows(recordings, indices, input_frames, input_frames, 0, stride)
@@ -228,11 +257,15 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     for name in SPLITS:
         used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
         stride = config.train_stride_frames if name == 'train' else config.eval_stride_frames
-        x, owner, ends = _windows(recordings, used, ckpt.input_frames, stride)
+        recs, recs_classes = [recordings[i] for i in used], classes[used]
+        if name == 'train' and config.mean_pose_swaps:
+            recs = recs + swap_mean_poses(recs, config.mean_pose_swaps, config.seed)
+            recs_classes = np.tile(recs_classes, config.mean_pose_swaps + 1)
+        x, owner, ends = _windows(recs, range(len(recs)), ckpt.input_frames, stride)
         feats[name] = pooled_features(
             layer_features(ckpt.model, x, (config.feature,))[config.feature], owner, ends,
             ckpt.fps, config.history_s, config.history_pool)
-        window_classes[name] = classes[owner] if len(owner) else np.zeros(0, np.int64)
+        window_classes[name] = recs_classes[owner] if len(owner) else np.zeros(0, np.int64)
     y_tr = window_classes['train']
     keep = cap_per_class(y_tr[y_tr >= 0], config.max_windows_per_class, config.seed)
     known_tr = np.flatnonzero(y_tr >= 0)[keep]
