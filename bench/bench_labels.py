@@ -20,7 +20,7 @@ Every recording of one split of the classifier's corpus (default: test;
 representation/action_classifier.py) is streamed frame by frame at 60 Hz
 through the pure Predictor (classify on, a forecast at every frame), and
 each published label is compared with the truth (the recording's class, or
-unknown for an 'other' trial).  Raw: the window's own label (the calibrated
+unknown for an 'other' trial).  Raw: the classifier's own label (the calibrated
 top class, unknown below the checkpoint's threshold); smoothed: the
 Predictor's forward filter (PredictorConfig.smooth_labels, label_filter.py).
 

@@ -74,7 +74,7 @@ class ActionLabel:
     smoothed: bool                 # label, confidence and probabilities come from the filter
     labels: Tuple[str, ...]        # the M classes, then the unknown label
     probabilities: np.ndarray      # (M + 1,) float32: the filter's belief, or raw_probabilities
-    raw_probabilities: np.ndarray  # (M + 1,) float32: this window's calibrated q, then 0
+    raw_probabilities: np.ndarray  # (M + 1,) float32: the classifier's calibrated q, then 0
     unknown_threshold: float       # raw label is unknown when max q < this
 
 

@@ -23,8 +23,10 @@ bool smoothed
 string[] labels
 float32[] probabilities
 
-# This window alone: the calibrated class probabilities, in the order of
-# `labels` (the classes sum to 1; the 'unknown' entry is 0). Unsmoothed, the
+# The classifier's own output for this forecast (its input: the features of
+# the windows of its last history_s seconds): the calibrated class
+# probabilities, in the order of `labels` (the classes sum to 1; the
+# 'unknown' entry is 0). Unsmoothed, the
 # label is the most probable class, or 'unknown' when that probability is
 # below unknown_threshold.
 float32[] raw_probabilities

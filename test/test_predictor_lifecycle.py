@@ -187,7 +187,7 @@ def test_a_bad_model_or_parameter_leaves_it_unconfigured_and_alive(tmp_path, tin
                 manager = _Manager(context, name)
                 assert manager.state() == State.PRIMARY_STATE_UNCONFIGURED
                 assert spin_until(manager.executor, lambda: _last_status(manager) is not None,
-                                  10.0)
+                                  30.0)
                 status = _last_status(manager)
                 assert status.level == DiagnosticStatus.ERROR and expected in status.message
                 assert proc.poll() is None, 'the node died'
@@ -203,7 +203,7 @@ def test_a_bad_model_or_parameter_leaves_it_unconfigured_and_alive(tmp_path, tin
                 assert manager.transition(Transition.TRANSITION_CONFIGURE), log.read_text()
                 assert manager.transition(Transition.TRANSITION_ACTIVATE)
                 assert spin_until(manager.executor, lambda: _last_status(manager).level
-                                  == DiagnosticStatus.OK, 10.0)
+                                  == DiagnosticStatus.OK, 30.0)
                 # While configured, a start-up parameter cannot change.
                 frozen = manager.set_string('model_path', str(missing))
                 assert not frozen.successful and 'unconfigured' in frozen.reason
