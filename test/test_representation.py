@@ -504,8 +504,9 @@ def test_a_model_observing_fewer_frames_runs_every_experiment_on_the_last_frames
     with torch.no_grad():
         expected = model.features(x[:, -10:])['bottleneck'].numpy()
     np.testing.assert_allclose(features['bottleneck'], expected, rtol=1e-5, atol=1e-6)
-    z = calibration.normalised_errors(model, windows, np.arange(8), 4)
-    assert z.shape == (8, 100, 23, 3) and np.isfinite(z).all()
+    errors_m, sigmas_m, rough = calibration.errors_and_sigmas(model, windows, np.arange(8), 4)
+    assert errors_m.shape == (8, 100, 23, 3) and sigmas_m.shape == (8, 100, 23, 1)
+    assert rough.shape == (8,) and np.isfinite(errors_m / sigmas_m).all()
 
 
 # ---------------------------------------------------------------- pictures

@@ -126,14 +126,6 @@ def expmap_windows(data: Mapping[str, Any]):
                            config.output_frames, config.stride_frames)
 
 
-def normalised_errors(model, windows, indices: np.ndarray, num_samples: int,
-                      batch_size: int = 50, seed: int = 0) -> np.ndarray:
-    """Return |truth - forecast| / raw sigma (N, T_out, J-1, 3) for the scored joints."""
-    errors_m, sigma_m, _ = errors_and_sigmas(model, windows, indices, num_samples, batch_size,
-                                             seed)
-    return errors_m / sigma_m
-
-
 @torch.no_grad()
 def errors_and_sigmas(model, windows, indices: np.ndarray, num_samples: int,
                       batch_size: int = 50, seed: int = 0, fps: float = 60.0
@@ -380,7 +372,7 @@ def run(checkpoint_path, config: CalibrateConfig = CalibrateConfig(), fit_window
         entry['roughness_exponent'] = fitted['exponent']
         entry['roughness_reference_per_s'] = fitted['reference_per_s']
         result['by_samples'][str(n)] = entry
-        result['transfer'][str(n)] = _transfer(parts, labels, config, fps)
+        result['transfer'][str(n)] = _transfer(parts, labels, pooled, groups, config, fps)
         stored['scale_per_frame'][str(n)] = [float(v) for v in fitted['scale']]
         stored['interval_multipliers'][str(n)] = {
             f'{p:.4f}': [float(v) for v in k_p] for p, k_p in fitted['multipliers'].items()}
@@ -410,8 +402,8 @@ def recipes() -> Tuple[str, ...]:
     return tuple(f'{m}/{k}' for m in SPREAD_MODELS for k in MULTIPLIER_OPTIONS)
 
 
-def _transfer(parts: Mapping[str, Tuple], labels: Mapping[str, np.ndarray],
-              config: CalibrateConfig, fps: float) -> Dict:
+def _transfer(parts: Mapping[str, Tuple], labels: Mapping[str, np.ndarray], pooled,
+              groups: np.ndarray, config: CalibrateConfig, fps: float) -> Dict:
     """
     Return per recipe the stated coverage of fits on part of the fit data.
 
@@ -419,12 +411,12 @@ def _transfer(parts: Mapping[str, Tuple], labels: Mapping[str, np.ndarray],
     'held-out actions': {'mean_deviation', 'max_deviation', 'by_group'}}}:
     each (source, action) group scored with the fit on all other groups,
     out-of-group multipliers among those others only.  A recipe is left out
-    of a comparison whose fit part has too few groups for it.
+    of a comparison whose fit part has too few groups for it.  pooled: the
+    parts' (errors, sigmas, roughness) concatenated; groups (N,): their
+    'source/action' labels.
     """
     out = {}
-    groups = np.concatenate([[f'{name}/{label}' for label in labels[name]] for name in parts])
     names = sorted(set(groups.tolist()))
-    pooled = [np.concatenate([part[i] for part in parts.values()]) for i in range(3)]
     for recipe in recipes():
         model, multipliers = recipe.split('/')
         pooled_only = multipliers == 'pooled'
