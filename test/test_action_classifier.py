@@ -192,7 +192,8 @@ def test_a_classifier_with_history_pools_in_training_and_in_the_predictor(
     assert np.abs(np.stack(probs)[-1] - alone[-1]).max() > 1e-4
 
 
-def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(tiny_checkpoint):
+def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(tiny_checkpoint,
+                                                                        tmp_path):
     recs = [dataclasses.replace(r, mean_pose_m=r.mean_pose_m + np.float32(0.01 * k))
             for k, r in enumerate(_corpus()[:3])]
     copies = ac.swap_mean_poses(recs, 2, seed=0)
@@ -207,10 +208,15 @@ def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(tiny_ch
         assert any(np.array_equal(copy.mean_pose_m, r.mean_pose_m) for r in recs)
     with pytest.raises(ValueError, match='mean_pose_swaps'):
         ac.ClassifierTrainConfig(mean_pose_swaps=-1)
-    result = ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(
-        epochs=2, train_stride_frames=8, eval_stride_frames=8, mean_pose_swaps=1,
-        num_threads=1), recordings=_corpus(), fps=FPS)
-    assert result['config']['mean_pose_swaps'] == 1 and result['val']['windows'] > 0
+    # The copies enter training: with the same seed, the fitted classifier differs.
+    weights = {}
+    for swaps in (0, 1):
+        out = tmp_path / f'swaps{swaps}.pt'
+        ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(
+            epochs=2, train_stride_frames=8, eval_stride_frames=8, mean_pose_swaps=swaps,
+            num_threads=1), output=out, recordings=_corpus(), fps=FPS)
+        weights[swaps] = checkpoint.load(out).classifier.state_dict()
+    assert any(not torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
 
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):

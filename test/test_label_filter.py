@@ -82,7 +82,9 @@ def test_the_filter_does_not_depend_on_the_forecast_rate():
             if f.index == 1:
                 return t_s - 3
         return None
-    assert switch_time(60) == pytest.approx(switch_time(30), abs=0.05)
+    at_60_hz = switch_time(60)
+    assert at_60_hz is not None  # the change is followed at all
+    assert at_60_hz == pytest.approx(switch_time(30), abs=0.05)
 
 
 def test_bad_settings_are_rejected():
