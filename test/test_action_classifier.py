@@ -192,8 +192,8 @@ def test_a_classifier_with_history_pools_in_training_and_in_the_predictor(
     assert np.abs(np.stack(probs)[-1] - alone[-1]).max() > 1e-4
 
 
-def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(tiny_checkpoint,
-                                                                        tmp_path):
+def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(
+        tiny_checkpoint, tmp_path):
     recs = [dataclasses.replace(r, mean_pose_m=r.mean_pose_m + np.float32(0.01 * k))
             for k, r in enumerate(_corpus()[:3])]
     copies = ac.swap_mean_poses(recs, 2, seed=0)
