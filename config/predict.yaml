@@ -18,6 +18,7 @@
     classify: true                # ~/action (off with a warning if the model has none)
     smooth_labels: true           # ~/action label of the forward filter over time (else raw)
     uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2
+    adapt_uncertainty: true       # each body's std follows its own forecasts' errors
     max_bodies: 10
     stale_timeout_s: 1.0
     max_gap_s: 0.5                # a longer gap resets the body's buffer

@@ -41,6 +41,7 @@ from motionte_ros import label_filter
 from motionte_ros import skeleton
 from motionte_ros import trackers
 from motionte_ros.data.preprocess import interpolation_weights
+from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 from motionte_ros.label_filter import LabelFilterConfig
 from motionte_ros.models.classifier import FeatureHistory
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
@@ -94,6 +95,9 @@ class PredictorConfig:
     smooth_labels: bool = True
     label_filter: LabelFilterConfig = LabelFilterConfig()
     uncertainty_samples: int = 0          # Monte-Carlo dropout passes; 0 = off, else >= 2
+    # Scale each body's sigma by its own past forecasts' errors (interval_adaptation.py).
+    adapt_uncertainty: bool = True
+    uncertainty_adaptation: IntervalAdaptationConfig = IntervalAdaptationConfig()
     joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
     max_name_cache_bytes: int = 1 << 20   # joint-name tuples and their maps cached, in bytes
     max_joints: int = 256                 # frames with more joint names are dropped
@@ -155,6 +159,7 @@ class BodyOutput:
     observed_m: np.ndarray          # (24, 3) newest observed pose, NaN where missing
     padded: bool                    # the window was padded with the first frame (warm-up)
     action: Optional[label_filter.ActionLabel] = None  # the published label (classify)
+    uncertainty_scale: Optional[np.ndarray] = None  # (K,) adapt_uncertainty's factor in it
 
 
 class _Body:
@@ -177,11 +182,13 @@ class _Body:
         self.observed_m = np.full((_J, 3), np.nan)
         self.labels: Optional[label_filter.LabelFilter] = None  # made by the first label
         self.history: Optional[FeatureHistory] = None  # the classifier's recent features
+        self.intervals: Optional[IntervalAdaptation] = None  # made by the first sigma
 
     def reset(self, frame_id: str) -> None:
         self.frame_id = frame_id
         self.labels = None
         self.history = None
+        self.intervals = None
         self.count = 0
         self.frames = 0
         self.mean_m[:] = 0.0
@@ -399,6 +406,8 @@ class Predictor:
         root = mapped[0].copy()
         centred = np.where(mapped_valid[:, None], mapped - root, 0.0)  # (24, 3)
         body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
+        if body.intervals is not None:
+            body.intervals.observe(stamp_ns, centred, mapped_valid)
         body.last_seen_ns = now_ns
         self.counts['accepted'] += 1
         return verdict
@@ -550,8 +559,9 @@ class Predictor:
         else:
             future_roots = np.broadcast_to(root[:, None], (len(due), self.output_frames, 3))
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
-        positions = forecast + mean_m[:, None]
-        positions += future_roots[:, :, None]
+        relative = forecast + mean_m[:, None]  # about the root
+        positions = relative + future_roots[:, :, None]
+        scales = self._adapt_uncertainty([body for _, body in due], relative, spread)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
@@ -559,14 +569,30 @@ class Predictor:
             outputs.append(BodyOutput(
                 body_id=body_id, stamp_ns=body.last_stamp_ns, frame_id=body.frame_id,
                 frame_period_ns=self.frame_period_ns, forecast_m=positions[i],
-                uncertainty_m=None if spread is None else spread[i],
+                uncertainty_m=None if spread is None else spread[i] * scales[i][:, None, None],
                 features={name: values[i] for name, values in features.items()},
                 action_probabilities=None if probs is None else probs[i].astype(np.float32),
                 observed_m=body.observed_m.copy(), padded=bool(padded[i]),
-                action=actions[i]))
+                action=actions[i], uncertainty_scale=None if spread is None else scales[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
+
+    def _adapt_uncertainty(self, bodies: Sequence[_Body], relative_m: np.ndarray,
+                           spread: Optional[np.ndarray]) -> List[np.ndarray]:
+        """Return each body's sigma scale (K,); keep its forecast (root-relative) to score it."""
+        ones = np.ones(self.output_frames, dtype=np.float32)
+        if spread is None or not self.config.adapt_uncertainty:
+            return [ones] * len(bodies)
+        scales = []
+        for body, forecast_m, sigma_m in zip(bodies, relative_m, spread):
+            if body.intervals is None:
+                body.intervals = IntervalAdaptation(self.config.uncertainty_adaptation,
+                                                    self.output_frames, self.frame_period_ns,
+                                                    _J)
+            scales.append(body.intervals.scale.astype(np.float32))
+            body.intervals.remember(body.last_stamp_ns, forecast_m, sigma_m[..., 0])
+        return scales
 
     def _classify(self, bodies: Sequence[_Body], features: np.ndarray) -> np.ndarray:
         """Return calibrated probabilities (B, M) of each body's pooled recent features (B, D)."""

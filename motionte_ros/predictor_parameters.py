@@ -110,6 +110,9 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'uncertainty_samples': ParameterSpec(
         0, 'Monte-Carlo dropout passes for the forecast std; 0 = off, else >= 2',
         low=0, high=100),
+    'adapt_uncertainty': ParameterSpec(
+        True, "scale each body's std by its own past forecasts' errors so +-1 std holds "
+        '68%; false: the stored calibration alone'),
     'max_bodies': ParameterSpec(
         10, 'bodies tracked at once; beyond it a new body replaces one not yet established '
         'or idle (docs/predictor.md, Limits)', low=1, high=100),

@@ -26,5 +26,7 @@ uint32 num_frames
 float32[] positions
 
 # Optional standard deviation of each position value in metres, same layout
-# as `positions` (Monte-Carlo dropout); empty when not computed.
+# as `positions` (Monte-Carlo dropout, calibrated, scaled per body by its own
+# past errors); it describes the pose about the root, not the root's own
+# motion; empty when not computed.
 float32[] uncertainty

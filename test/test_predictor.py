@@ -276,6 +276,41 @@ def test_published_uncertainty_is_the_stored_calibration_applied_to_the_input(lo
                                    atol=1e-6)
 
 
+def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loaded):
+    from motionte_ros.interval_adaptation import IntervalAdaptationConfig
+    fast = IntervalAdaptationConfig(gain_per_s=3.0)
+    on = Predictor(loaded, PredictorConfig(uncertainty_samples=4, uncertainty_adaptation=fast))
+    off = Predictor(loaded, PredictorConfig(uncertainty_samples=4, adapt_uncertainty=False))
+    # Two bodies, one jittering far beyond the model's spread.
+    stamps = np.concatenate([_grid_ns(240), _grid_ns(60, start=T0_NS + 5 * 10 ** 9)])
+    smooth = _motion((stamps - T0_NS) / 1e9, seed=1)
+    jitter = smooth + np.random.default_rng(2).normal(0.0, 0.05, smooth.shape)
+    jitter[:, 0] = smooth[:, 0]
+    scales = {'smooth': [], 'jitter': []}
+    for i, stamp in enumerate(stamps):
+        outs = {}
+        for predictor, name in ((on, 'on'), (off, 'off')):
+            for body, poses in (('smooth', smooth), ('jitter', jitter)):
+                predictor.add_frame(body, int(stamp), 'world', NAMES, poses[i])
+            torch.manual_seed(i)  # the same dropout masks for both predictors
+            outs[name] = {o.body_id: o for o in predictor.step(int(stamp))}
+        for body, out in outs['on'].items():
+            # The published sigma is the stored calibration's times the body's scale.
+            np.testing.assert_allclose(out.uncertainty_m,
+                                       outs['off'][body].uncertainty_m * out.uncertainty_scale,
+                                       rtol=1e-5)
+            assert outs['off'][body].uncertainty_scale == 1.0
+            scales[body].append((int(stamp), out.uncertainty_scale))
+    gap = T0_NS + 5 * 10 ** 9
+    before = {body: [s for t, s in v if t < gap] for body, v in scales.items()}
+    after = {body: [s for t, s in v if t >= gap] for body, v in scales.items()}
+    assert before['jitter'][0] == 1.0 and before['jitter'][-1] > 2.0
+    # The tiny model's raw spread is far below its errors: the scale grows to its bound.
+    assert before['jitter'][-1] == pytest.approx(fast.max_factor)
+    assert after['jitter'][0] == 1.0  # the gap reset the buffer and the scale
+    assert on.counters()['reset_gap'] == 2
+
+
 def test_the_classifier_pools_a_bodys_recent_windows_and_a_reset_restarts_them(loaded):
     clf = copy.deepcopy(loaded.classifier)
     clf.config = dataclasses.replace(clf.config, history_s=1.0)

@@ -189,6 +189,7 @@ class PredictorNode(LifecycleNode):
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
             classify=p['classify'], smooth_labels=p['smooth_labels'],
             uncertainty_samples=p['uncertainty_samples'],
+            adapt_uncertainty=p['adapt_uncertainty'],
             joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         self._transforms = self._transform_source(p)
