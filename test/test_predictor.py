@@ -296,11 +296,11 @@ def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loade
             outs[name] = {o.body_id: o for o in predictor.step(int(stamp))}
         for body, out in outs['on'].items():
             # The published sigma is the stored calibration's times the body's scale.
-            np.testing.assert_allclose(out.uncertainty_m,
-                                       outs['off'][body].uncertainty_m * out.uncertainty_scale,
-                                       rtol=1e-5)
-            assert outs['off'][body].uncertainty_scale == 1.0
-            scales[body].append((int(stamp), out.uncertainty_scale))
+            scale = out.uncertainty_scale  # (K,): one per forecast frame
+            np.testing.assert_allclose(out.uncertainty_m, outs['off'][body].uncertainty_m
+                                       * scale[:, None, None], rtol=1e-5)
+            assert np.all(outs['off'][body].uncertainty_scale == 1.0)
+            scales[body].append((int(stamp), float(scale.mean())))
     gap = T0_NS + 5 * 10 ** 9
     before = {body: [s for t, s in v if t < gap] for body, v in scales.items()}
     after = {body: [s for t, s in v if t >= gap] for body, v in scales.items()}

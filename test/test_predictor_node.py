@@ -293,8 +293,12 @@ def test_parameters_are_validated_when_set(model_path):
         explicit = ','.join(['hips'] + [''] * 23)
         node = PredictorNode(context=context, parameter_overrides=[
             Parameter('model_path', value=str(model_path)),
-            Parameter('joint_mapping', value=explicit)])
+            Parameter('joint_mapping', value=explicit),
+            Parameter('uncertainty_samples', value=4),
+            Parameter('adapt_uncertainty', value=False)])
         assert node.predictor.config.joint_mapping == ('hips',) + ('',) * 23
+        assert node.predictor.config.uncertainty_samples == 4
+        assert not node.predictor.config.adapt_uncertainty
         node.destroy_node()
         # A bad start-up value: the node stays unconfigured with the reason (see
         # test_predictor_lifecycle.py for the same over DDS).
