@@ -42,7 +42,7 @@ from motionte_ros import skeleton
 from motionte_ros import trackers
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.label_filter import LabelFilterConfig
-from motionte_ros.models.classifier import FeatureHistory
+from motionte_ros.models.classifier import FeatureHistory, normalise_input, RecentMeanPose
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 import numpy as np
 import torch
@@ -177,11 +177,13 @@ class _Body:
         self.observed_m = np.full((_J, 3), np.nan)
         self.labels: Optional[label_filter.LabelFilter] = None  # made by the first label
         self.history: Optional[FeatureHistory] = None  # the classifier's recent features
+        self.recent: Optional[RecentMeanPose] = None   # the classifier's recent mean pose
 
     def reset(self, frame_id: str) -> None:
         self.frame_id = frame_id
         self.labels = None
         self.history = None
+        self.recent = None
         self.count = 0
         self.frames = 0
         self.mean_m[:] = 0.0
@@ -399,9 +401,20 @@ class Predictor:
         root = mapped[0].copy()
         centred = np.where(mapped_valid[:, None], mapped - root, 0.0)  # (24, 3)
         body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
+        self._track_recent_mean(body, stamp_ns, centred, mapped_valid)
         body.last_seen_ns = now_ns
         self.counts['accepted'] += 1
         return verdict
+
+    def _track_recent_mean(self, body: _Body, stamp_ns: int, centred: np.ndarray,
+                           valid: np.ndarray) -> None:
+        """Update the body's recent mean pose if the classifier reads its input less it."""
+        clf = self.checkpoint.classifier
+        if not (self.config.classify and clf.config.input_mean == 'recent'):
+            return
+        if body.recent is None:
+            body.recent = RecentMeanPose(clf.config.recent_mean_s)
+        body.recent.update(stamp_ns, centred, valid)
 
     def _established(self, body: _Body, now_ns: int) -> bool:
         """Return whether `body` has a track record: established_frames, none a gap ago."""
@@ -483,11 +496,13 @@ class Predictor:
         return span_s >= min(self.config.min_warmup_s, -self._query_s[0])
 
     def _windows(self, bodies: Sequence[_Body]
-                 ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """
-        Return windows (B, T, 24, 3), mean poses (B, 24, 3), roots (B, T, 3) and padded (B,).
+        Return windows, mean poses, roots, padded and valid joints of some bodies.
 
-        All but `padded` are float32, the model's and the messages' type.
+        Windows (B, T, 24, 3), mean poses (B, 24, 3) and roots (B, T, 3) are
+        float32, the model's and the messages' type; padded (B,) and valid
+        (B, T, 24) are bool.
 
         Each buffer is resampled at the model's rate ending at its newest frame
         (linear interpolation, clamped at its oldest frame: the 'pad' warm-up);
@@ -519,7 +534,7 @@ class Predictor:
             sums = (centred * valid[..., None]).sum(axis=1)
             mean_m = sums / np.maximum(counts, 1)[..., None].astype(np.float32)
         x = (centred - mean_m[:, None]) * valid[..., None]  # missing joints: zero
-        return x, mean_m, window[..., _ROOT], padded
+        return x, mean_m, window[..., _ROOT], padded, valid
 
     def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
         """Forecast every due body (new data, window ready), or only those of `body_ids`."""
@@ -531,7 +546,7 @@ class Predictor:
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
             return []
-        x, mean_m, roots_m, padded = self._windows([body for _, body in due])
+        x, mean_m, roots_m, padded, valid = self._windows([body for _, body in due])
         start = time.perf_counter()
         forecast, feats, spread = self._infer(torch.from_numpy(x))
         self.last_inference_s = time.perf_counter() - start
@@ -539,8 +554,9 @@ class Predictor:
         self.counts['forecasts'] += len(due)
         probs = None
         if self.config.classify:
-            probs = self._classify([body for _, body in due],
-                                   feats[self.checkpoint.classifier_feature].numpy())
+            bodies = [body for _, body in due]
+            probs = self._classify(bodies, self._classifier_features(
+                bodies, x, mean_m, valid, feats[self.checkpoint.classifier_feature]))
         actions = self._actions([body for _, body in due], probs)
         root = roots_m[:, -1]  # (B, 3)
         if self.config.extrapolate_root:
@@ -567,6 +583,30 @@ class Predictor:
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
+
+    def _classifier_features(self, bodies: Sequence[_Body], x: np.ndarray, mean_m: np.ndarray,
+                             valid: np.ndarray, forecast_features: torch.Tensor) -> np.ndarray:
+        """
+        Return the classifier's features (B, D) of windows x (B, T, 24, 3) less mean_m (B, 24, 3).
+
+        Those of the forecast's own pass (`forecast_features`) where the
+        classifier reads windows normalised as the forecast's are; else one more
+        encoder pass on the windows less the mean pose the classifier was
+        trained with (models/classifier.normalise_input, as in training).
+        """
+        clf = self.checkpoint.classifier.config
+        if clf.input_mean == 'trial' or (clf.input_mean == 'window'
+                                         and self.config.mean_pose == 'window'):
+            return forecast_features.numpy()
+        taken_m = None  # the mean pose to take off, less the windows' own (as x is)
+        if clf.input_mean == 'recent':
+            taken_m = np.stack([body.recent.mean_m for body in bodies]) - mean_m
+        elif clf.input_mean == 'fixed':
+            taken_m = np.reshape(clf.fixed_mean_pose_m, (1, _J, 3)) - mean_m
+        own = normalise_input(x, clf.input_mean, taken_m, valid)
+        with torch.inference_mode():
+            _, feats = self.model.forward_with_features(torch.from_numpy(own), dropout=False)
+        return feats[self.checkpoint.classifier_feature].numpy()
 
     def _classify(self, bodies: Sequence[_Body], features: np.ndarray) -> np.ndarray:
         """Return calibrated probabilities (B, M) of each body's pooled recent features (B, D)."""

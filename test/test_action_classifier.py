@@ -23,10 +23,12 @@ from pathlib import Path
 from motionte_ros import checkpoint, skeleton
 from motionte_ros.label_filter import decide
 from motionte_ros.models.classifier import ClassifierConfig, FeatureHistory
-from motionte_ros.models.classifier import pool_history
+from motionte_ros.models.classifier import normalise_input, pool_history, RecentMeanPose
+from motionte_ros.models.classifier import recent_mean_poses
 from motionte_ros.predictor import Predictor, PredictorConfig
 from motionte_ros.representation import action_classifier as ac
 from motionte_ros.representation import corpus
+from motionte_ros.representation.classification import layer_features
 import numpy as np
 import pytest
 import torch
@@ -190,6 +192,98 @@ def test_a_classifier_with_history_pools_in_training_and_in_the_predictor(
     with torch.no_grad():
         alone = clf.probabilities(torch.from_numpy(single)).numpy()
     assert np.abs(np.stack(probs)[-1] - alone[-1]).max() > 1e-4
+
+
+def test_input_normalisation_by_hand():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(2, 4, 3, 3)).astype(np.float32)  # (B, T, J, 3)
+    assert normalise_input(x, 'trial') is x
+    window = normalise_input(x, 'window')
+    np.testing.assert_allclose(window, x - x.mean(axis=1, keepdims=True), atol=1e-6)
+    # A constant mean pose already taken off cancels: the result is the same.
+    offset = rng.normal(size=(2, 1, 3, 3)).astype(np.float32)
+    np.testing.assert_allclose(normalise_input(x + offset, 'window'), window, atol=1e-5)
+    recent = rng.normal(size=(2, 3, 3))
+    np.testing.assert_allclose(normalise_input(x, 'recent', recent), x - recent[:, None],
+                               atol=1e-6)
+    # Missing joints: left out of the window's mean, zero in the result.
+    valid = np.ones((2, 4, 3), bool)
+    valid[0, :2, 1] = False
+    out = normalise_input(x, 'window', valid=valid)
+    np.testing.assert_allclose(out[0, 2:, 1], x[0, 2:, 1] - x[0, 2:, 1].mean(axis=0),
+                               atol=1e-6)
+    assert not out[0, :2, 1].any()
+    with pytest.raises(ValueError, match='input_mean'):
+        ClassifierConfig(input_mean='median')
+    with pytest.raises(ValueError, match='recent_mean_s'):
+        ac.ClassifierTrainConfig(input_mean='recent', recent_mean_s=0.0)
+
+
+def test_recent_mean_pose_forgets_by_time_at_any_rate():
+    # A step from 0 to 1 at t = 0: after one time constant the mean is 1 - 1/e at 60 and 240 Hz.
+    for fps in (60.0, 240.0):
+        poses = np.concatenate([np.zeros((10, 2, 3)), np.ones((int(fps) + 1, 2, 3))])
+        means = recent_mean_poses(poses, fps, 1.0)
+        assert means.shape == poses.shape and not means[9].any()
+        np.testing.assert_allclose(means[9 + int(fps)], 1.0 - math.exp(-1.0), atol=1e-6)
+    tracker = RecentMeanPose(0.5)
+    np.testing.assert_allclose(tracker.update(0, [[1.0, 2.0, 3.0], [0.0, 0.0, 0.0]],
+                                              [True, False]), [[1, 2, 3], [0, 0, 0]])
+    # A joint's first observation sets its mean; a missing one keeps its own.
+    mean = tracker.update(10 ** 9, [[3.0, 2.0, 1.0], [5.0, 5.0, 5.0]], [False, True])
+    np.testing.assert_allclose(mean, [[1, 2, 3], [5, 5, 5]])
+    mean = tracker.update(15 * 10 ** 8, [[3.0, 2.0, 1.0], [7.0, 7.0, 7.0]])
+    w = 1.0 - math.exp(-1.0)  # 0.5 s later
+    np.testing.assert_allclose(mean, [[1 + 2 * w, 2, 3 - 2 * w], [5 + 2 * w] * 3])
+    with pytest.raises(ValueError, match='time_constant_s'):
+        RecentMeanPose(0.0)
+
+
+@pytest.mark.parametrize('input_mean', ['recent', 'fixed'])
+def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
+        shipped_shape_checkpoint, tmp_path, input_mean):
+    # Recordings with mean poses of their own, so 'fixed' differs from each one's.
+    recs = [dataclasses.replace(r, mean_pose_m=r.mean_pose_m + np.float32(0.02 * (k % 5)))
+            for k, r in enumerate(_corpus())]
+    config = ac.ClassifierTrainConfig(epochs=5, train_stride_frames=4, eval_stride_frames=4,
+                                      input_mean=input_mean, recent_mean_s=0.3, num_threads=1)
+    out = tmp_path / f'{input_mean}_mean.pt'
+    ac.run(shipped_shape_checkpoint, config, output=out, recordings=recs, fps=FPS)
+    loaded = checkpoint.load(out)
+    clf = loaded.classifier
+    assert clf.config.input_mean == input_mean
+    rec = recs[0]
+    # Offline, as in training: the window ending at each frame less the input's mean there.
+    x, owner, ends = ac._windows([rec], [0], loaded.input_frames, 1)
+    if input_mean == 'recent':
+        assert clf.config.recent_mean_s == 0.3
+        taken = recent_mean_poses(rec.positions_m, FPS, 0.3)[ends]
+    else:
+        _, classes, split = ac.split_corpus(recs, config)
+        fixed = np.mean([r.mean_pose_m for r, s, c in zip(recs, split, classes)
+                         if s == 'train' and c >= -1], axis=0)  # the unsupported class not
+        np.testing.assert_allclose(np.reshape(clf.config.fixed_mean_pose_m, (24, 3)), fixed,
+                                   atol=1e-6)
+        taken = np.broadcast_to(fixed - rec.mean_pose_m, (len(ends), 24, 3))
+    feats = layer_features(loaded.model, normalise_input(x, input_mean, taken),
+                           (clf.config.feature,))[clf.config.feature]
+    with torch.no_grad():
+        expected = clf.probabilities(torch.from_numpy(feats)).numpy()
+    # Online: the forecast's own (running) mean pose differs; the classifier's input does not.
+    predictor = Predictor(loaded, PredictorConfig(classify=True, smooth_labels=False))
+    got = {}
+    for i, pose in enumerate(rec.positions_m[:90] + rec.mean_pose_m):
+        stamp = 10 ** 9 + int(round(i * 1e9 / FPS))
+        predictor.add_frame('b', stamp, 'world', skeleton.JOINT_NAMES, pose)
+        for o in predictor.step(stamp):
+            got[i] = o.action_probabilities
+    frames = sorted(set(got) & set(ends.tolist()))
+    assert len(frames) > 50
+    np.testing.assert_allclose(np.stack([got[i] for i in frames]),
+                               expected[np.searchsorted(ends, frames)], atol=1e-4)
+    with pytest.raises(ValueError, match='fixed_mean_pose_m'):
+        dataclasses.replace(clf.config, input_mean='trial' if input_mean == 'fixed'
+                            else 'fixed')
 
 
 def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(

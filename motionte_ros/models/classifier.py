@@ -20,11 +20,14 @@ its softmax (fitted on validation, `motionte classifier`), the threshold
 below which the calibrated top probability publishes `unknown_label`, and
 the temporal context of its input: the feature of every window of the last
 `history_s` seconds, pooled (FeatureHistory, the one implementation that
-training and the Predictor share).
+training and the Predictor share), and how the window the encoder reads
+for those features is normalised (`input_mean`, normalise_input, shared
+the same way).
 """
 
 from collections import deque
 from dataclasses import dataclass
+import math
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
@@ -35,6 +38,10 @@ import torch.nn.functional as F
 NS_PER_S = 1_000_000_000
 # How the windows of the history are pooled: their mean; or the mean, then the newest window.
 HISTORY_POOLS: Tuple[str, ...] = ('mean', 'mean_last')
+# The mean pose subtracted from the classifier's input window: the trial's (offline; online
+# the Predictor's own mean), the window's own, the moving mean of the last `recent_mean_s`
+# seconds (RecentMeanPose), or a fixed one (the training recordings' average mean pose).
+INPUT_MEANS: Tuple[str, ...] = ('trial', 'window', 'recent', 'fixed')
 
 
 @dataclass(frozen=True)
@@ -51,11 +58,18 @@ class ClassifierConfig:
     unknown_label: str = 'unknown'         # the label published then
     history_s: float = 0.0                 # windows ending this far back are pooled; 0: one
     history_pool: str = 'mean'             # HISTORY_POOLS: how those windows are pooled
+    input_mean: str = 'trial'              # INPUT_MEANS: the mean pose its input window lacks
+    recent_mean_s: float = 0.0             # 'recent': RecentMeanPose's time constant
+    fixed_mean_pose_m: Tuple[float, ...] = ()  # 'fixed': that pose (24 x 3, row-major)
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
         if not self.history_s >= 0:
             raise ValueError(f'ClassifierConfig: history_s must be >= 0, got {self.history_s}')
+        check_input_mean(self.input_mean, self.recent_mean_s, 'ClassifierConfig: ')
+        if (self.input_mean == 'fixed') != bool(self.fixed_mean_pose_m):
+            raise ValueError('ClassifierConfig: fixed_mean_pose_m is needed by input_mean '
+                             "'fixed' and by no other")
         if self.history_pool not in HISTORY_POOLS:
             raise ValueError(f'ClassifierConfig: history_pool must be one of {HISTORY_POOLS}, '
                              f'got {self.history_pool!r}')
@@ -68,6 +82,90 @@ class ClassifierConfig:
         if not 0.0 <= self.unknown_threshold <= 1.0:
             raise ValueError('ClassifierConfig: unknown_threshold must lie in [0, 1], got '
                              f'{self.unknown_threshold}')
+
+
+def check_input_mean(input_mean: str, recent_mean_s: float, where: str = '') -> None:
+    """Raise ValueError (prefixed by `where`) unless the input normalisation is valid."""
+    if input_mean not in INPUT_MEANS:
+        raise ValueError(f'{where}input_mean must be one of {INPUT_MEANS}, got {input_mean!r}')
+    if input_mean == 'recent' and not recent_mean_s > 0:
+        raise ValueError(f"{where}input_mean 'recent' needs recent_mean_s > 0, got "
+                         f'{recent_mean_s}')
+
+
+class RecentMeanPose:
+    """
+    One body's exponential moving mean pose with a time constant of `time_constant_s`.
+
+    update() blends each observed joint in with weight 1 - exp(-dt / time
+    constant), dt the time since the previous frame, so a stream at any rate
+    averages the same span; a joint's first observation sets its mean.
+    Missing joints keep theirs.
+    """
+
+    def __init__(self, time_constant_s: float):
+        """Average over about the last `time_constant_s` seconds (> 0)."""
+        if not time_constant_s > 0:
+            raise ValueError(f'RecentMeanPose: time_constant_s must be > 0, got '
+                             f'{time_constant_s}')
+        self.time_constant_ns = time_constant_s * NS_PER_S
+        self.mean_m: Optional[np.ndarray] = None  # (J, 3) float64
+        self._seen: Optional[np.ndarray] = None   # (J,) joints observed at least once
+        self._last_ns: Optional[int] = None
+
+    def update(self, stamp_ns: int, pose_m: np.ndarray, valid: Optional[np.ndarray] = None
+               ) -> np.ndarray:
+        """Blend in one frame's pose (J, 3) with its observed joints (J,); return the mean."""
+        pose_m = np.asarray(pose_m, dtype=np.float64)
+        valid = np.ones(len(pose_m), bool) if valid is None else np.asarray(valid, bool)
+        if self.mean_m is None:
+            self.mean_m = np.zeros_like(pose_m)
+            self._seen = np.zeros(len(pose_m), bool)
+        dt_ns = 0 if self._last_ns is None else max(int(stamp_ns) - self._last_ns, 0)
+        rate = np.where(self._seen, -math.expm1(-dt_ns / self.time_constant_ns), 1.0) * valid
+        self.mean_m += rate[:, None] * (pose_m - self.mean_m)
+        self._seen |= valid
+        self._last_ns = int(stamp_ns)
+        return self.mean_m
+
+
+def recent_mean_poses(poses_m: np.ndarray, fps: float, time_constant_s: float) -> np.ndarray:
+    """Return the RecentMeanPose (F, J, 3) after each frame of a recording (F, J, 3) at fps."""
+    tracker = RecentMeanPose(time_constant_s)
+    out = np.empty(np.shape(poses_m), dtype=np.float32)
+    for i, pose in enumerate(poses_m):
+        out[i] = tracker.update(int(round(i * NS_PER_S / fps)), pose)
+    return out
+
+
+def normalise_input(windows: np.ndarray, input_mean: str, mean_m=None,
+                    valid: Optional[np.ndarray] = None) -> np.ndarray:
+    """
+    Return windows (B, T, J, 3) less the mean pose `input_mean` names: the classifier's input.
+
+    The windows are root-relative poses less any constant (per window and
+    joint) mean pose, `mean_m` (B, J, 3) the mean pose to take off ('recent':
+    the RecentMeanPose, 'fixed': the fixed pose) less the same constant, which
+    cancels.  'trial': unchanged; 'window': less the mean over the window's
+    frames; 'recent' and 'fixed': less `mean_m`.
+    `valid` (B, T, J): observed joints; only they enter the window's mean, the
+    others are zero in the result (the Predictor's missing joints).
+    """
+    assert windows.ndim == 4 and windows.shape[-1] == 3, \
+        f'expected windows (B, T, J, 3), got {windows.shape}'
+    if input_mean == 'trial':
+        return windows
+    if valid is None:
+        valid = np.ones(windows.shape[:3], dtype=bool)
+    if input_mean == 'window':
+        counts = np.maximum(valid.sum(axis=1), 1)[..., None]  # (B, J, 1)
+        mean = (windows * valid[..., None]).sum(axis=1) / counts  # (B, J, 3)
+    else:
+        mean = np.asarray(mean_m)
+        assert mean.shape == (windows.shape[0],) + windows.shape[2:], \
+            f'expected mean poses {(windows.shape[0],) + windows.shape[2:]}, got ' \
+            f'{mean.shape}'
+    return ((windows - mean[:, None]) * valid[..., None]).astype(windows.dtype)
 
 
 class ActionClassifier(nn.Module):

@@ -26,8 +26,10 @@ recordings; of each class and of the 'other' trials a quarter of the
 recordings (at least one) is the validation split, the rest trains.  The
 N-50-20-M classifier (models/classifier.py) trains on the encoder's
 `feature` layer of the window ending at every `train_stride_frames`-th
-frame, pooled over the windows of the last `history_s` seconds as the
-Predictor pools them (models/classifier.FeatureHistory), with the 'other'
+frame (less the mean pose `input_mean` names, as the Predictor takes it off:
+models/classifier.normalise_input), pooled over the windows of the last
+`history_s` seconds as the Predictor pools them
+(models/classifier.FeatureHistory), with the 'other'
 training windows pushed towards a uniform output (outlier exposure).
 On validation a temperature is fitted (least negative log-likelihood of
 the classes' windows) and the unknown threshold is the
@@ -45,12 +47,13 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu
+from motionte_ros import checkpoint, cpu, skeleton
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
 from motionte_ros.label_filter import decide
-from motionte_ros.models.classifier import fit_classifier, HISTORY_POOLS, NS_PER_S
-from motionte_ros.models.classifier import pool_history
+from motionte_ros.models.classifier import check_input_mean, fit_classifier, HISTORY_POOLS
+from motionte_ros.models.classifier import normalise_input, NS_PER_S, pool_history
+from motionte_ros.models.classifier import recent_mean_poses
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import cap_per_class, layer_features
 import numpy as np
@@ -73,6 +76,11 @@ class ClassifierTrainConfig:
     # Training copies of each recording normalised with another training recording's mean
     # pose: after a change of action the Predictor's running mean is still the last one's.
     mean_pose_swaps: int = 0
+    # The mean pose subtracted from each window the encoder reads for the classifier
+    # (models/classifier.INPUT_MEANS): the trial's, the window's own, a moving mean over
+    # about `recent_mean_s`, or 'fixed' (the training recordings' average mean pose).
+    input_mean: str = 'trial'
+    recent_mean_s: float = 0.0           # 'recent': the moving mean's time constant
     train_stride_frames: int = 2         # frames between training windows of a recording
     eval_stride_frames: int = 2          # frames between scored windows
     max_windows_per_class: int = 3000    # seeded cap on training windows per class
@@ -101,6 +109,7 @@ class ClassifierTrainConfig:
             raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
         if self.mean_pose_swaps < 0:
             raise ValueError(f'mean_pose_swaps must be >= 0, got {self.mean_pose_swaps}')
+        check_input_mean(self.input_mean, self.recent_mean_s)
 
 
 def split_corpus(recordings: Sequence[corpus.LabelledRecording], config: ClassifierTrainConfig
@@ -226,6 +235,27 @@ def _windows(recordings, indices, input_frames: int, stride: int):
     return x, owner, np.concatenate(ends) if ends else np.zeros(0, np.int64)
 
 
+def _input_means(recordings, owner: np.ndarray, end_frames: np.ndarray, fps: float,
+                 config: ClassifierTrainConfig, fixed_m: np.ndarray):
+    """
+    Return the mean pose (N, 24, 3) taken off each window for the classifier, or None.
+
+    In the recordings' normalised coordinates: 'recent', the RecentMeanPose at the
+    window's end; 'fixed', `fixed_m` (24, 3) less the recording's own mean pose.
+    """
+    if config.input_mean not in ('recent', 'fixed'):
+        return None
+    out = np.empty((len(owner), skeleton.NUM_JOINTS, 3), dtype=np.float32)
+    for rec in np.unique(owner):
+        idx = np.flatnonzero(owner == rec)
+        if config.input_mean == 'fixed':
+            out[idx] = fixed_m - recordings[rec].mean_pose_m
+        else:
+            means = recent_mean_poses(recordings[rec].positions_m, fps, config.recent_mean_s)
+            out[idx] = means[end_frames[idx]]
+    return out
+
+
 def pooled_features(features: np.ndarray, owner: np.ndarray, end_frames: np.ndarray,
                     fps: float, history_s: float, pool: str) -> np.ndarray:
     """Return each window's classifier input (N, D'): its recording's history pooled."""
@@ -253,6 +283,9 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     if len(class_names) < 2:
         raise ValueError(f'only {len(class_names)} classes have {config.min_recordings} '
                          'recordings outside the test split; lower min_recordings')
+    # 'fixed': the average mean pose of the training recordings (classes and 'other').
+    fixed_m = np.mean([recordings[i].mean_pose_m for i in range(len(recordings))
+                       if split[i] == 'train' and classes[i] >= -1], axis=0)
     feats, window_classes = {}, {}
     for name in SPLITS:
         used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
@@ -262,6 +295,8 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
             recs = recs + swap_mean_poses(recs, config.mean_pose_swaps, config.seed)
             recs_classes = np.tile(recs_classes, config.mean_pose_swaps + 1)
         x, owner, ends = _windows(recs, range(len(recs)), ckpt.input_frames, stride)
+        x = normalise_input(x, config.input_mean,
+                            _input_means(recs, owner, ends, ckpt.fps, config, fixed_m))
         feats[name] = pooled_features(
             layer_features(ckpt.model, x, (config.feature,))[config.feature], owner, ends,
             ckpt.fps, config.history_s, config.history_pool)
@@ -285,7 +320,12 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
                                  if (y_va == -1).any() else np.zeros(0), config.unknown_target)
     clf.config = dataclasses.replace(clf.config, temperature=temperature,
                                      unknown_threshold=threshold, history_s=config.history_s,
-                                     history_pool=config.history_pool)
+                                     history_pool=config.history_pool,
+                                     input_mean=config.input_mean,
+                                     recent_mean_s=config.recent_mean_s,
+                                     fixed_mean_pose_m=tuple(
+                                         float(v) for v in fixed_m.reshape(-1))
+                                     if config.input_mean == 'fixed' else ())
     result = {'config': to_dict(config), 'checkpoint': str(ckpt.path),
               'classes': list(class_names), 'unknown_label': clf.config.unknown_label,
               'temperature': temperature, 'unknown_threshold': threshold,
@@ -335,7 +375,9 @@ def format_table(result: Dict[str, Any]) -> str:
     history = result['config'].get('history_s', 0.0)
     lines = [f"classes {', '.join(classes)} + {result['unknown_label']}; temperature "
              f"{result['temperature']:.3g}, unknown below {result['unknown_threshold']:.3f}; "
-             f"history {history:g} s ({result['config'].get('history_pool', 'mean')})",
+             f"history {history:g} s ({result['config'].get('history_pool', 'mean')}); "
+             f"input mean {result['config'].get('input_mean', 'trial')}"
+             f" {result['config'].get('recent_mean_s', 0.0):g} s",
              f"{'split':<5} {'class':<18}{'windows':>8}{'accuracy':>9}{'unknown':>8}"
              f"{'ECE':>7}"]
     for name in ('val', 'test'):
