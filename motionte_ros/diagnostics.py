@@ -311,7 +311,9 @@ class PredictorHealth:
     def statuses(self, now_s: float, counters: Mapping[str, int],
                  up_axis: Mapping[str, tuple] = {},
                  foreign: Sequence[Tuple[str, str]] = (), matching_publishers: int = 0,
-                 fix_hint: str = '', active: bool = True) -> Dict[str, Status]:
+                 fix_hint: str = '', active: bool = True,
+                 uncertainty_scales: Mapping[str, float] = {},
+                 max_uncertainty_scale: float = math.inf) -> Dict[str, Status]:
         """
         Return the statuses: 'predictor', 'input rate', 'forecast rate', 'forecast stamps'.
 
@@ -320,7 +322,9 @@ class PredictorHealth:
         foreign: (node, type) publishers of another type on the input topic,
         beside `matching_publishers` of the right type; fix_hint: what to set
         for the up axis; active: whether input is expected (a lifecycle node that
-        is not active expects none: no STALE and no rates).
+        is not active expects none: no STALE and no rates); uncertainty_scales:
+        body -> its adapted sigma scale (Predictor.uncertainty_scales), a body at
+        `max_uncertainty_scale` (the bound) warns: its intervals may be short.
         """
         cfg = self.config
         recent = self._recent.update(now_s, counters)
@@ -352,6 +356,14 @@ class PredictorHealth:
             checks.append(Status(WARN, f'{len(up_axis)} bodies not upright: body '
                                        f'{body_id[:64]!r} up (pelvis->neck) is {angle:.0f} deg '
                                        f'from +Z for {off_s:.1f} s; {fix_hint}'))
+        capped = {b: s for b, s in uncertainty_scales.items()
+                  if s >= max_uncertainty_scale * (1 - 1e-6)}
+        if capped:
+            body_id = next(iter(capped))
+            checks.append(Status(WARN, f'{len(capped)} bodies forecast worse than the model '
+                                       f'states: body {body_id[:64]!r} has its uncertainty '
+                                       f'scaled by the bound, {max_uncertainty_scale:g}x; '
+                                       'its intervals may be too short'))
         main = _combine(checks)
         main.values = {
             'window_s': f'{cfg.window_s:g}',
@@ -361,6 +373,8 @@ class PredictorHealth:
                if k.startswith(('drop/', 'reset_'))},
             'bodies_not_upright': str(len(up_axis)),
             'input_publishers_of_other_types': str(len(foreign)),
+            'uncertainty_scale_max': (f'{max(uncertainty_scales.values()):.2f}'
+                                      if uncertainty_scales else 'nan'),
         }
         if not active:
             idle = Status(OK, 'not active: nothing measured')

@@ -681,6 +681,11 @@ class Predictor:
             spread = per_axis.numpy().astype(np.float32)  # (B, K, 24, 3)
         return out.numpy(), feats, spread
 
+    def uncertainty_scales(self) -> Dict[str, float]:
+        """Return each body's largest sigma scale over its horizon (adapt_uncertainty)."""
+        return {b: float(body.intervals.scale.max()) for b, body in self._bodies.items()
+                if body.intervals is not None}
+
     def counters(self) -> Dict[str, int]:
         """Return a copy of the counters: accepted, drop/<reason>, reset_<reason>, forecasts."""
         return dict(self.counts)

@@ -206,6 +206,18 @@ def test_a_foreign_publisher_and_a_tilted_body_are_reported_with_their_fix():
     assert s.level == WARN and '91 deg from +Z for 2.5 s; set fixed_frame' in s.message
 
 
+def test_a_body_whose_uncertainty_scale_reached_the_bound_warns():
+    health = PredictorHealth(now_s=0.0)
+    _feed(health, ['a', 'b'], 30, 0, 1)
+    s = health.statuses(1.0, {}, uncertainty_scales={'a': 1.3, 'b': 2.0},
+                        max_uncertainty_scale=4.0)['predictor']
+    assert s.level == OK and s.values['uncertainty_scale_max'] == '2.00'
+    s = health.statuses(1.0, {}, uncertainty_scales={'a': 1.3, 'b': 4.0},
+                        max_uncertainty_scale=4.0)['predictor']
+    assert s.level == WARN and "body 'b' has its uncertainty scaled by the bound, 4x" in s.message
+    assert health.statuses(1.0, {})['predictor'].values['uncertainty_scale_max'] == 'nan'
+
+
 def test_bad_health_config_is_refused():
     with pytest.raises(ValueError, match='input_rate_min_hz must be >= 0 and <= input_rate_max'):
         HealthConfig(min_input_hz=50.0, max_input_hz=30.0)

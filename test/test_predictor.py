@@ -308,6 +308,7 @@ def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loade
     # The tiny model's raw spread is far below its errors: the scale grows to its bound.
     assert before['jitter'][-1] == pytest.approx(fast.max_factor)
     assert after['jitter'][0] == 1.0  # the gap reset the buffer and the scale
+    assert set(on.uncertainty_scales()) == {'smooth', 'jitter'} and not off.uncertainty_scales()
     assert on.counters()['reset_gap'] == 2
 
 

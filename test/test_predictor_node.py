@@ -212,6 +212,7 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         # Warm-up: the first forecast comes once 0.25 s are buffered (the 17th frame).
         assert int(values['forecasts']) == 120 - 16
         assert float(values['inference_ms_p50']) > 0
+        assert values['uncertainty_scale_max'] == 'nan'  # uncertainty_samples is 0
         assert proc.poll() is None, 'the node died'
         graph.close()
         # SIGTERM (what a background process gets) ends it promptly with status 0.

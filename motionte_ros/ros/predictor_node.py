@@ -637,8 +637,10 @@ class PredictorNode(LifecycleNode):
                 f'up (pelvis -> neck) is {angle_deg:.0f} deg from +Z of '
                 f'{self._params["fixed_frame"] or "its frame"} for {off_s:.1f} s: the model '
                 f'needs Z-up input; {self._frame_hint()}'))
-        statuses = self._health.statuses(time.monotonic(), counts, up_axis, foreign, matching,
-                                         self._frame_hint(), active=state == 'active')
+        statuses = self._health.statuses(
+            time.monotonic(), counts, up_axis, foreign, matching, self._frame_hint(),
+            active=state == 'active', uncertainty_scales=self.predictor.uncertainty_scales(),
+            max_uncertainty_scale=self.predictor.config.uncertainty_adaptation.max_factor)
         main = statuses.pop('predictor')
         values.update(main.values)
         message = main.message or f'{values["bodies_tracked"]} bodies tracked'
