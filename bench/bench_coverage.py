@@ -67,10 +67,10 @@ def load(split: str, data=None):
 
 def stream(predictor: Predictor, poses_m: np.ndarray, fps: float, seed: int = 0):
     """
-    Return frame indices (n,), root-relative forecasts (n, K, 24, 3), sigmas (n, K, 24).
+    Return a stream's frame indices (n,), forecasts (n, K, 24, 3) and sigmas (n, K, 24) x 2.
 
-    sigmas: without the adaptation's scale; then the published sigmas (n, K, 24).
-    The dropout masks are seeded.
+    Forecasts root-relative; the sigmas without the adaptation's scale, then
+    as published.  The dropout masks are seeded.
     """
     torch.manual_seed(seed)
     period_ns = NS_PER_S / fps

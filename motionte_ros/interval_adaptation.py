@@ -27,8 +27,9 @@ moved by every scored forecast, plus one per band of horizon frames, moved
 by the forecasts read in that band: the shared term follows a person
 quickly, the bands the way their errors grow with the horizon.  The
 published sigma is `scale_t * sigma`; the stated p-intervals stay `k_p,t *
-sigma` with it, so every level moves with the one tracked.  Errors are root-relative: sigma
-describes the pose about the root, not the root's own motion.  Numpy only.
+sigma` with it, so every level moves with the one tracked.  Errors are
+root-relative: sigma describes the pose about the root, not the root's own
+motion.  Numpy only.
 """
 
 from dataclasses import dataclass
