@@ -281,16 +281,16 @@ def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loade
     fast = IntervalAdaptationConfig(gain_per_s=3.0)
     on = Predictor(loaded, PredictorConfig(uncertainty_samples=4, uncertainty_adaptation=fast))
     off = Predictor(loaded, PredictorConfig(uncertainty_samples=4, adapt_uncertainty=False))
-    # Two bodies, one jittering far beyond the model's spread.
+    # Two jittering bodies (errors far beyond the tiny model's spread); 'kept' stops at the
+    # gap, 'reset' goes on after it.
     stamps = np.concatenate([_grid_ns(240), _grid_ns(60, start=T0_NS + 5 * 10 ** 9)])
-    smooth = _motion((stamps - T0_NS) / 1e9, seed=1)
-    jitter = smooth + np.random.default_rng(2).normal(0.0, 0.05, smooth.shape)
-    jitter[:, 0] = smooth[:, 0]
-    scales = {'smooth': [], 'jitter': []}
+    poses = _motion((stamps - T0_NS) / 1e9, seed=1)
+    poses[:, 1:] += np.random.default_rng(2).normal(0.0, 0.05, poses[:, 1:].shape)
+    scales = {'kept': [], 'reset': []}
     for i, stamp in enumerate(stamps):
         outs = {}
         for predictor, name in ((on, 'on'), (off, 'off')):
-            for body, poses in (('smooth', smooth), ('jitter', jitter)):
+            for body in ('kept', 'reset') if i < 240 else ('reset',):
                 predictor.add_frame(body, int(stamp), 'world', NAMES, poses[i])
             torch.manual_seed(i)  # the same dropout masks for both predictors
             outs[name] = {o.body_id: o for o in predictor.step(int(stamp))}
@@ -303,13 +303,15 @@ def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loade
             scales[body].append((int(stamp), float(scale.mean())))
     gap = T0_NS + 5 * 10 ** 9
     before = {body: [s for t, s in v if t < gap] for body, v in scales.items()}
-    after = {body: [s for t, s in v if t >= gap] for body, v in scales.items()}
-    assert before['jitter'][0] == 1.0 and before['jitter'][-1] > 2.0
-    # The tiny model's raw spread is far below its errors: the scale grows to its bound.
-    assert before['jitter'][-1] == pytest.approx(fast.max_factor)
-    assert after['jitter'][0] == 1.0  # the gap reset the buffer and the scale
-    assert set(on.uncertainty_scales()) == {'smooth', 'jitter'} and not off.uncertainty_scales()
-    assert on.counters()['reset_gap'] == 2
+    after = [s for t, s in scales['reset'] if t >= gap]
+    # Starting from the stored calibration, the scale grows to its bound.
+    for body in ('kept', 'reset'):
+        assert before[body][0] == 1.0 and before[body][-1] == pytest.approx(fast.max_factor)
+    assert after[0] == 1.0  # the gap reset this body's buffer and its scale ...
+    current = on.uncertainty_scales()
+    assert current['kept'] == pytest.approx(fast.max_factor)  # ... and not the other's
+    assert set(current) == {'kept', 'reset'} and not off.uncertainty_scales()
+    assert on.counters()['reset_gap'] == 1
 
 
 def test_the_classifier_pools_a_bodys_recent_windows_and_a_reset_restarts_them(loaded):
