@@ -10,6 +10,7 @@ feature: bottleneck       # encoder layer classified
 history_s: 0.17           # its windows of the last 0.17 s pooled (chosen on validation)
 history_pool: mean        # their mean
 mean_pose_swaps: 0        # copies of each training recording under another's mean pose
+yaw_copies: 0             # copies of each training recording turned about Z at random
 input_mean: trial         # the mean pose off its input window: the trial's (online the
 recent_mean_s: 0.0        # Predictor's); 'window', 'recent' (this time constant), 'fixed'
 train_stride_frames: 2

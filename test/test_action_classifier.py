@@ -286,6 +286,18 @@ def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
                             else 'fixed')
 
 
+def _copies_change_the_classifier(tiny_checkpoint, tmp_path, option: str) -> bool:
+    """Return whether 1 copy per recording (option) changes the classifier of the same seed."""
+    weights = {}
+    for copies in (0, 1):
+        out = tmp_path / f'{option}{copies}.pt'
+        ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(
+            epochs=2, train_stride_frames=8, eval_stride_frames=8, num_threads=1,
+            **{option: copies}), output=out, recordings=_corpus(), fps=FPS)
+        weights[copies] = checkpoint.load(out).classifier.state_dict()
+    return any(not torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
 def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(
         tiny_checkpoint, tmp_path):
     recs = [dataclasses.replace(r, mean_pose_m=r.mean_pose_m + np.float32(0.01 * k))
@@ -302,15 +314,33 @@ def test_mean_pose_swaps_renormalise_copies_with_another_recordings_mean(
         assert any(np.array_equal(copy.mean_pose_m, r.mean_pose_m) for r in recs)
     with pytest.raises(ValueError, match='mean_pose_swaps'):
         ac.ClassifierTrainConfig(mean_pose_swaps=-1)
-    # The copies enter training: with the same seed, the fitted classifier differs.
-    weights = {}
-    for swaps in (0, 1):
-        out = tmp_path / f'swaps{swaps}.pt'
-        ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(
-            epochs=2, train_stride_frames=8, eval_stride_frames=8, mean_pose_swaps=swaps,
-            num_threads=1), output=out, recordings=_corpus(), fps=FPS)
-        weights[swaps] = checkpoint.load(out).classifier.state_dict()
-    assert any(not torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+    assert _copies_change_the_classifier(tiny_checkpoint, tmp_path, 'mean_pose_swaps')
+
+
+def test_yaw_copies_turn_poses_and_mean_pose_together_about_z(tiny_checkpoint, tmp_path):
+    recs = _corpus()[:3]
+    copies = ac.turn_copies(recs, 2, seed=0)
+    assert len(copies) == 6 and ac.turn_copies(recs, 2, seed=0)[0].positions_m.tobytes() \
+        == copies[0].positions_m.tobytes()  # seeded
+    for k, copy in enumerate(copies):
+        rec = recs[k % 3]
+        assert copy.name == rec.name and copy.label == rec.label
+        for got, orig in ((copy.positions_m, rec.positions_m),
+                          (copy.mean_pose_m, rec.mean_pose_m)):
+            # Heights and horizontal distances from the root are kept; the heading is not.
+            np.testing.assert_allclose(got[..., 2], orig[..., 2], atol=1e-6)
+            np.testing.assert_allclose(np.linalg.norm(got[..., :2], axis=-1),
+                                       np.linalg.norm(orig[..., :2], axis=-1), atol=1e-5)
+        assert not np.allclose(copy.positions_m, rec.positions_m, atol=1e-3)
+        # One rotation for the whole copy: the un-normalised poses turn as the normalised.
+        a = np.arctan2(copy.mean_pose_m[..., 1], copy.mean_pose_m[..., 0]) - np.arctan2(
+            rec.mean_pose_m[..., 1], rec.mean_pose_m[..., 0])
+        big = np.linalg.norm(rec.mean_pose_m[..., :2], axis=-1) > 0.05
+        turn = np.angle(np.exp(1j * a[big]))
+        np.testing.assert_allclose(turn, turn[0], atol=1e-4)
+    with pytest.raises(ValueError, match='yaw_copies'):
+        ac.ClassifierTrainConfig(yaw_copies=-1)
+    assert _copies_change_the_classifier(tiny_checkpoint, tmp_path, 'yaw_copies')
 
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):

@@ -76,6 +76,9 @@ class ClassifierTrainConfig:
     # Training copies of each recording normalised with another training recording's mean
     # pose: after a change of action the Predictor's running mean is still the last one's.
     mean_pose_swaps: int = 0
+    # Training copies of each recording turned about Z by seeded random angles: the poses
+    # keep the global rotation, so a class is otherwise learnt at its recordings' headings.
+    yaw_copies: int = 0
     # The mean pose subtracted from each window the encoder reads for the classifier
     # (models/classifier.INPUT_MEANS): the trial's, the window's own, a moving mean over
     # about `recent_mean_s`, or 'fixed' (the training recordings' average mean pose).
@@ -109,6 +112,8 @@ class ClassifierTrainConfig:
             raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
         if self.mean_pose_swaps < 0:
             raise ValueError(f'mean_pose_swaps must be >= 0, got {self.mean_pose_swaps}')
+        if self.yaw_copies < 0:
+            raise ValueError(f'yaw_copies must be >= 0, got {self.yaw_copies}')
         check_input_mean(self.input_mean, self.recent_mean_s)
 
 
@@ -227,6 +232,27 @@ def swap_mean_poses(recordings: Sequence[corpus.LabelledRecording], copies: int,
     return out
 
 
+def turn_copies(recordings: Sequence[corpus.LabelledRecording], copies: int, seed: int
+                ) -> List[corpus.LabelledRecording]:
+    """
+    Return `copies` copies of each recording turned about Z by seeded uniform angles.
+
+    Poses and mean pose turn together (about the vertical through the root), so
+    each copy stays normalised as the original is.
+    """
+    rng = np.random.default_rng(seed + 1)
+    out = []
+    for _ in range(copies):
+        for rec in recordings:
+            angle = 2 * math.pi * rng.random()
+            c, s = math.cos(angle), math.sin(angle)
+            rot_t = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]], np.float32)  # R^T
+            out.append(dataclasses.replace(
+                rec, positions_m=(rec.positions_m @ rot_t).astype(np.float32),
+                mean_pose_m=(rec.mean_pose_m @ rot_t).astype(np.float32)))
+    return out
+
+
 def _windows(recordings, indices, input_frames: int, stride: int):
     """Return windows (N, T, 24, 3) ending at every `stride`-th frame, owners and ends (N,)."""
     x, _, owner = corpus.step_windows(recordings, indices, input_frames, input_frames, 0, stride)
@@ -283,14 +309,18 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     if len(class_names) < 2:
         raise ValueError(f'only {len(class_names)} classes have {config.min_recordings} '
                          'recordings outside the test split; lower min_recordings')
-    # 'fixed': the average mean pose of the training recordings (classes and 'other').
-    fixed_m = np.mean([recordings[i].mean_pose_m for i in range(len(recordings))
-                       if split[i] == 'train' and classes[i] >= -1], axis=0)
     feats, window_classes = {}, {}
     for name in SPLITS:
         used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
         stride = config.train_stride_frames if name == 'train' else config.eval_stride_frames
         recs, recs_classes = [recordings[i] for i in used], classes[used]
+        if name == 'train' and config.yaw_copies:
+            recs = recs + turn_copies(recs, config.yaw_copies, config.seed)
+            recs_classes = np.tile(recs_classes, config.yaw_copies + 1)
+        if name == 'train':
+            # 'fixed': the average mean pose of the training recordings (classes and
+            # 'other', turned copies included).
+            fixed_m = np.mean([r.mean_pose_m for r in recs], axis=0)
         if name == 'train' and config.mean_pose_swaps:
             recs = recs + swap_mean_poses(recs, config.mean_pose_swaps, config.seed)
             recs_classes = np.tile(recs_classes, config.mean_pose_swaps + 1)
