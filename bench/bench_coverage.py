@@ -39,6 +39,7 @@ rule the default was chosen by on the validation split).
 
 import argparse
 import dataclasses
+from statistics import NormalDist
 import sys
 from typing import Dict, List, Sequence
 
@@ -47,12 +48,11 @@ from motionte_ros.config import write_json
 from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 from motionte_ros.models.uncertainty import interval_multipliers
 from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.representation.calibration import CalibrateConfig, coverage_per_frame
 import numpy as np
 import torch
 
 T0_NS = 1_700_000_000_000_000_000
-# The stated levels' multiples of sigma for a Gaussian (the calibration states its own).
-GAUSSIAN_MULTIPLES = {0.5: 0.6745, 0.6827: 1.0, 0.9: 1.6449, 0.9545: 2.0}
 
 
 def load(split: str, data=None):
@@ -116,17 +116,13 @@ def inside_counts(frames, forecasts_m, sigmas_m, poses_m, multipliers: Dict[floa
     """Return {p: coordinates inside +-k_p,t sigma (K,)} over the scored forecasts."""
     k_frames = forecasts_m.shape[1]
     joints = list(metrics.SCORED_JOINTS)
-    out = {p: np.zeros(k_frames) for p in multipliers}
-    for j, i in enumerate(frames):
-        if i + k_frames >= len(poses_m):
-            continue
-        future = poses_m[i + 1:i + 1 + k_frames]
-        truth = future - future[:, :1]
-        z = (np.abs(truth - forecasts_m[j])[:, joints]
-             / sigmas_m[j][:, joints, None])  # (K, J-1, 3)
-        for p, k in multipliers.items():
-            out[p] += (z <= k[:, None, None]).reshape(k_frames, -1).sum(axis=1)
-    return out
+    keep = np.flatnonzero(frames + k_frames < len(poses_m))  # the whole future recorded
+    future = poses_m[frames[keep, None] + 1 + np.arange(k_frames)]  # (n, K, 24, 3)
+    truth = future - future[:, :, :1]
+    z = (np.abs(truth - forecasts_m[keep])[:, :, joints]
+         / sigmas_m[keep][:, :, joints, None])  # (n, K, J-1, 3)
+    coords = len(keep) * len(joints) * 3  # per horizon frame
+    return {p: coords * coverage_per_frame(z, 1.0, k) for p, k in multipliers.items()}
 
 
 def scored(frames, poses_m, k_frames: int) -> int:
@@ -143,7 +139,8 @@ def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[floa
     if stored is None:  # uncalibrated: the Gaussian's multiples of sigma
         print(f'{ckpt.path}: no interval calibration (motionte represent calibrate); '
               'scoring Gaussian intervals', file=sys.stderr)
-        stored = {p: np.full(k_frames, z) for p, z in GAUSSIAN_MULTIPLES.items()}
+        stored = {p: np.full(k_frames, NormalDist().inv_cdf(0.5 + p / 2))
+                  for p in CalibrateConfig.levels}
     multipliers = {p: np.asarray(k, dtype=np.float64) for p, k in stored.items()}
     recordings, fps = load(split, data)
     default = IntervalAdaptationConfig()

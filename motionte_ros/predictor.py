@@ -266,6 +266,10 @@ class Predictor:
         self._root_lag = int(np.clip(round(config.root_velocity_window_s * self.fps), 1,
                                      self.input_frames - 1))
         self._future_k = np.arange(1, self.output_frames + 1) / self.fps  # (K,) s
+        clf = getattr(checkpoint, 'classifier', None)
+        # input_mean 'fixed': the pose the classifier's input window lacks, (1, 24, 3).
+        self._fixed_mean_m = (np.reshape(clf.config.fixed_mean_pose_m, (1, _J, 3))
+                              if clf is not None and clf.config.input_mean == 'fixed' else None)
         self.counts: Counter = Counter()
         self.last_inference_s = 0.0
         self._check_model()
@@ -555,7 +559,8 @@ class Predictor:
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
             return []
-        x, mean_m, roots_m, padded, valid = self._windows([body for _, body in due])
+        bodies = [body for _, body in due]
+        x, mean_m, roots_m, padded, valid = self._windows(bodies)
         start = time.perf_counter()
         forecast, feats, spread = self._infer(torch.from_numpy(x))
         self.last_inference_s = time.perf_counter() - start
@@ -563,10 +568,9 @@ class Predictor:
         self.counts['forecasts'] += len(due)
         probs = None
         if self.config.classify:
-            bodies = [body for _, body in due]
             probs = self._classify(bodies, self._classifier_features(
                 bodies, x, mean_m, valid, feats[self.checkpoint.classifier_feature]))
-        actions = self._actions([body for _, body in due], probs)
+        actions = self._actions(bodies, probs)
         root = roots_m[:, -1]  # (B, 3)
         if self.config.extrapolate_root:
             velocity = (root - roots_m[:, -1 - self._root_lag]) \
@@ -577,7 +581,7 @@ class Predictor:
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
         relative = forecast + mean_m[:, None]  # about the root
         positions = relative + future_roots[:, :, None]
-        scales = self._adapt_uncertainty([body for _, body in due], relative, spread)
+        scales = self._adapt_uncertainty(bodies, relative, spread)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
@@ -628,7 +632,7 @@ class Predictor:
         if clf.input_mean == 'recent':
             taken_m = np.stack([body.recent.mean_m for body in bodies]) - mean_m
         elif clf.input_mean == 'fixed':
-            taken_m = np.reshape(clf.fixed_mean_pose_m, (1, _J, 3)) - mean_m
+            taken_m = self._fixed_mean_m - mean_m
         own = normalise_input(x, clf.input_mean, taken_m, valid)
         with torch.inference_mode():
             _, feats = self.model.forward_with_features(torch.from_numpy(own), dropout=False)

@@ -48,12 +48,12 @@ from typing import Any, Dict, Mapping, Sequence, Tuple
 
 from motionte_ros import checkpoint, cpu, evaluate, metrics
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
+from motionte_ros.interval_adaptation import GAUSSIAN_1SD  # 0.6827
 from motionte_ros.models import uncertainty
 from motionte_ros.models.uncertainty import CALIBRATION_KEY, mc_dropout_predict
 import numpy as np
 import torch
 
-GAUSSIAN_1SD = math.erf(1 / math.sqrt(2))  # 0.6827
 GAUSSIAN_2SD = math.erf(2 / math.sqrt(2))  # 0.9545
 # 'per_frame': sigma = s_t * raw sigma; 'roughness': also times (r / r_ref) ** gamma.
 SPREAD_MODELS = ('per_frame', 'roughness')
