@@ -12,7 +12,8 @@ history_pool: mean        # their mean
 mean_pose_swaps: 0        # copies of each training recording under another's mean pose
 yaw_copies: 0             # copies of each training recording turned about Z at random
 input_mean: trial         # the mean pose off its input window: the trial's (online the
-recent_mean_s: 0.0        # Predictor's); 'window', 'recent' (this time constant), 'fixed'
+recent_mean_s: 0.0        # Predictor's); 'window', 'recent' (this time constant), 'fixed',
+                          # 'heading' (turned to face +X)
 train_stride_frames: 2
 eval_stride_frames: 2
 max_windows_per_class: 3000

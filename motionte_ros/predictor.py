@@ -43,7 +43,8 @@ from motionte_ros import trackers
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 from motionte_ros.label_filter import LabelFilterConfig
-from motionte_ros.models.classifier import FeatureHistory, normalise_input, RecentMeanPose
+from motionte_ros.models.classifier import FeatureHistory, FIXED_POSE_MEANS, normalise_input
+from motionte_ros.models.classifier import RecentMeanPose
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 import numpy as np
 import torch
@@ -267,9 +268,10 @@ class Predictor:
                                      self.input_frames - 1))
         self._future_k = np.arange(1, self.output_frames + 1) / self.fps  # (K,) s
         clf = getattr(checkpoint, 'classifier', None)
-        # input_mean 'fixed': the pose the classifier's input window lacks, (1, 24, 3).
+        # input_mean 'fixed' / 'heading': the pose the classifier's input window lacks, (1, 24, 3).
         self._fixed_mean_m = (np.reshape(clf.config.fixed_mean_pose_m, (1, _J, 3))
-                              if clf is not None and clf.config.input_mean == 'fixed' else None)
+                              if clf is not None and clf.config.input_mean in FIXED_POSE_MEANS
+                              else None)
         self.counts: Counter = Counter()
         self.last_inference_s = 0.0
         self._check_model()
@@ -633,6 +635,9 @@ class Predictor:
             taken_m = np.stack([body.recent.mean_m for body in bodies]) - mean_m
         elif clf.input_mean == 'fixed':
             taken_m = self._fixed_mean_m - mean_m
+        elif clf.input_mean == 'heading':  # turns the root-relative poses themselves
+            x = x + mean_m[:, None]
+            taken_m = np.broadcast_to(self._fixed_mean_m, mean_m.shape)
         own = normalise_input(x, clf.input_mean, taken_m, valid)
         with torch.inference_mode():
             _, feats = self.model.forward_with_features(torch.from_numpy(own), dropout=False)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from motionte_ros import checkpoint, skeleton
 from motionte_ros.label_filter import decide
-from motionte_ros.models.classifier import ClassifierConfig, FeatureHistory
+from motionte_ros.models.classifier import ClassifierConfig, face_forward, FeatureHistory
 from motionte_ros.models.classifier import normalise_input, pool_history, RecentMeanPose
 from motionte_ros.models.classifier import recent_mean_poses
 from motionte_ros.predictor import Predictor, PredictorConfig
@@ -219,6 +219,43 @@ def test_input_normalisation_by_hand():
         ac.ClassifierTrainConfig(input_mean='recent', recent_mean_s=0.0)
 
 
+def _turn_z(poses_m, angle_rad):
+    """Return poses (..., 3) turned about Z by `angle_rad`."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return poses_m @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]], np.float32)
+
+
+def test_heading_turns_each_window_to_face_x_whatever_its_heading():
+    rng = np.random.default_rng(3)
+    rest = skeleton.rest_pose_m().astype(np.float32)
+    motion = rest + 0.02 * rng.normal(size=(2, 5, 24, 3)).astype(np.float32)
+    out = face_forward(motion)
+    # The rest pose faces +X (left hip at +Y); a body turned by any angle is turned back.
+    for angle in (0.7, -2.0, math.pi):
+        np.testing.assert_allclose(face_forward(_turn_z(motion, angle)), out, atol=1e-5)
+    li, ri = skeleton.JOINT_INDEX['left_hip'], skeleton.JOINT_INDEX['right_hip']
+    assert (out[:, :, li, 1] > out[:, :, ri, 1]).all()
+    # Heights and distances from the vertical through the root are kept.
+    np.testing.assert_allclose(out[..., 2], motion[..., 2])
+    np.testing.assert_allclose(np.hypot(out[..., 0], out[..., 1]),
+                               np.hypot(motion[..., 0], motion[..., 1]), atol=1e-6)
+    # 'heading' turns, then takes the fixed pose off; missing joints are zero and the
+    # heading comes from the observed ones (here the shoulders alone).
+    fixed = rng.normal(size=(2, 24, 3)).astype(np.float32)
+    valid = np.ones((2, 5, 24), bool)
+    valid[0, :, [li, ri]] = False
+    got = normalise_input(_turn_z(motion, 1.1), 'heading', fixed, valid)
+    np.testing.assert_allclose(got[1], out[1] - fixed[1], atol=1e-5)
+    assert not got[0, :, [li, ri]].any()
+    np.testing.assert_allclose(got[0][valid[0]], (face_forward(motion, valid)[0]
+                                                  - fixed[0])[valid[0]], atol=1e-5)
+    # No left-right axis (all those joints missing): the window stays as it is.
+    none = np.zeros((1, 5, 24), bool)
+    np.testing.assert_array_equal(face_forward(motion[:1], none), motion[:1])
+    with pytest.raises(ValueError, match='fixed_mean_pose_m'):
+        ClassifierConfig(input_mean='heading')
+
+
 def test_recent_mean_pose_forgets_by_time_at_any_rate():
     # A step from 0 to 1 at t = 0: after one time constant the mean is 1 - 1/e at 60 and 240 Hz.
     for fps in (60.0, 240.0):
@@ -239,7 +276,7 @@ def test_recent_mean_pose_forgets_by_time_at_any_rate():
         RecentMeanPose(0.0)
 
 
-@pytest.mark.parametrize('input_mean', ['recent', 'fixed'])
+@pytest.mark.parametrize('input_mean', ['recent', 'fixed', 'heading'])
 def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
         shipped_shape_checkpoint, tmp_path, input_mean):
     # Recordings with mean poses of their own, so 'fixed' differs from each one's.
@@ -260,11 +297,18 @@ def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
         taken = recent_mean_poses(rec.positions_m, FPS, 0.3)[ends]
     else:
         _, classes, split = ac.split_corpus(recs, config)
-        fixed = np.mean([r.mean_pose_m for r, s, c in zip(recs, split, classes)
-                         if s == 'train' and c >= -1], axis=0)  # the unsupported class not
+        train = [r for r, s, c in zip(recs, split, classes) if s == 'train' and c >= -1]
+        if input_mean == 'fixed':  # the training recordings' mean pose (unsupported class not)
+            fixed = np.mean([r.mean_pose_m for r in train], axis=0)
+            taken = np.broadcast_to(fixed - rec.mean_pose_m, (len(ends), 24, 3))
+        else:  # the average training window facing +X; the windows themselves turn
+            xt, owner_t, _ = ac._windows(train, range(len(train)), loaded.input_frames, 4)
+            absolute = xt + np.stack([r.mean_pose_m for r in train])[owner_t][:, None]
+            fixed = face_forward(absolute).mean(axis=(0, 1))
+            x = x + rec.mean_pose_m
+            taken = np.broadcast_to(fixed, (len(ends), 24, 3))
         np.testing.assert_allclose(np.reshape(clf.config.fixed_mean_pose_m, (24, 3)), fixed,
                                    atol=1e-6)
-        taken = np.broadcast_to(fixed - rec.mean_pose_m, (len(ends), 24, 3))
     feats = layer_features(loaded.model, normalise_input(x, input_mean, taken),
                            (clf.config.feature,))[clf.config.feature]
     with torch.no_grad():
@@ -282,8 +326,8 @@ def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
     np.testing.assert_allclose(np.stack([got[i] for i in frames]),
                                expected[np.searchsorted(ends, frames)], atol=1e-4)
     with pytest.raises(ValueError, match='fixed_mean_pose_m'):
-        dataclasses.replace(clf.config, input_mean='trial' if input_mean == 'fixed'
-                            else 'fixed')
+        dataclasses.replace(clf.config, input_mean='trial' if input_mean != 'recent'
+                            else 'heading')
 
 
 def _copies_change_the_classifier(tiny_checkpoint, tmp_path, option: str) -> bool:

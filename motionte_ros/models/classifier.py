@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Sequence, Tuple
 
+from motionte_ros import skeleton
 import numpy as np
 import torch
 from torch import nn
@@ -40,8 +41,15 @@ NS_PER_S = 1_000_000_000
 HISTORY_POOLS: Tuple[str, ...] = ('mean', 'mean_last')
 # The mean pose subtracted from the classifier's input window: the trial's (offline; online
 # the Predictor's own mean), the window's own, the moving mean of the last `recent_mean_s`
-# seconds (RecentMeanPose), or a fixed one (the training recordings' average mean pose).
-INPUT_MEANS: Tuple[str, ...] = ('trial', 'window', 'recent', 'fixed')
+# seconds (RecentMeanPose), a fixed one (the training recordings' average mean pose), or,
+# 'heading', the window turned about Z to face +X (face_forward) less a fixed pose facing +X.
+INPUT_MEANS: Tuple[str, ...] = ('trial', 'window', 'recent', 'fixed', 'heading')
+# The joint pairs (left, right) whose horizontal sum gives a window's left-right axis.
+LATERAL_PAIRS: Tuple[Tuple[str, str], ...] = (
+    ('left_hip', 'right_hip'), ('left_shoulder', 'right_shoulder'))
+# Below this length (m) of that axis a window has no heading and is not turned.
+MIN_LATERAL_M = 1e-3
+FIXED_POSE_MEANS: Tuple[str, ...] = ('fixed', 'heading')  # those with fixed_mean_pose_m
 
 
 @dataclass(frozen=True)
@@ -60,16 +68,16 @@ class ClassifierConfig:
     history_pool: str = 'mean'             # HISTORY_POOLS: how those windows are pooled
     input_mean: str = 'trial'              # INPUT_MEANS: the mean pose its input window lacks
     recent_mean_s: float = 0.0             # 'recent': RecentMeanPose's time constant
-    fixed_mean_pose_m: Tuple[float, ...] = ()  # 'fixed': that pose (24 x 3, row-major)
+    fixed_mean_pose_m: Tuple[float, ...] = ()  # 'fixed', 'heading': that pose (24 x 3, row-major)
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
         if not self.history_s >= 0:
             raise ValueError(f'ClassifierConfig: history_s must be >= 0, got {self.history_s}')
         check_input_mean(self.input_mean, self.recent_mean_s, 'ClassifierConfig: ')
-        if (self.input_mean == 'fixed') != bool(self.fixed_mean_pose_m):
+        if (self.input_mean in FIXED_POSE_MEANS) != bool(self.fixed_mean_pose_m):
             raise ValueError('ClassifierConfig: fixed_mean_pose_m is needed by input_mean '
-                             "'fixed' and by no other")
+                             f'{" and ".join(map(repr, FIXED_POSE_MEANS))} and by no other')
         if self.history_pool not in HISTORY_POOLS:
             raise ValueError(f'ClassifierConfig: history_pool must be one of {HISTORY_POOLS}, '
                              f'got {self.history_pool!r}')
@@ -138,6 +146,36 @@ def recent_mean_poses(poses_m: np.ndarray, fps: float, time_constant_s: float) -
     return out
 
 
+def face_forward(windows: np.ndarray, valid: Optional[np.ndarray] = None) -> np.ndarray:
+    """
+    Return root-relative windows (B, T, J, 3) turned about Z so each faces +X (left: +Y).
+
+    A window's left-right axis is the horizontal sum of its observed
+    LATERAL_PAIRS (left less right joint) over its frames; a window where it
+    is shorter than MIN_LATERAL_M (joints missing, a degenerate body) stays
+    as it is.  `valid` (B, T, J): observed joints.
+    """
+    if valid is None:
+        valid = np.ones(windows.shape[:3], dtype=bool)
+    axis = np.zeros((windows.shape[0], 2))
+    for left, right in LATERAL_PAIRS:
+        li, ri = skeleton.JOINT_INDEX[left], skeleton.JOINT_INDEX[right]
+        both = (valid[:, :, li] & valid[:, :, ri])[..., None]
+        axis += ((windows[:, :, li, :2] - windows[:, :, ri, :2]) * both).sum(axis=1)
+    norm = np.hypot(axis[:, 0], axis[:, 1])
+    turn = norm >= MIN_LATERAL_M
+    # The rotation taking the axis to +Y: cos = ay / |a|, sin = ax / |a|.
+    c = np.where(turn, axis[:, 1] / np.where(turn, norm, 1.0), 1.0)
+    s = np.where(turn, axis[:, 0] / np.where(turn, norm, 1.0), 0.0)
+    x, y = windows[..., 0], windows[..., 1]
+    cb, sb = c[:, None, None], s[:, None, None]
+    out = np.empty_like(windows)
+    out[..., 0] = cb * x - sb * y
+    out[..., 1] = sb * x + cb * y
+    out[..., 2] = windows[..., 2]
+    return out
+
+
 def normalise_input(windows: np.ndarray, input_mean: str, mean_m=None,
                     valid: Optional[np.ndarray] = None) -> np.ndarray:
     """
@@ -147,9 +185,11 @@ def normalise_input(windows: np.ndarray, input_mean: str, mean_m=None,
     joint) mean pose, `mean_m` (B, J, 3) the mean pose to take off ('recent':
     the RecentMeanPose, 'fixed': the fixed pose) less the same constant, which
     cancels.  'trial': unchanged; 'window': less the mean over the window's
-    frames; 'recent' and 'fixed': less `mean_m`.
-    `valid` (B, T, J): observed joints; only they enter the window's mean, the
-    others are zero in the result (the Predictor's missing joints).
+    frames; 'recent' and 'fixed': less `mean_m`.  'heading' turns the
+    window (face_forward), so nothing may be taken off: the windows are the
+    root-relative poses themselves and `mean_m` is the fixed pose facing +X.
+    `valid` (B, T, J): observed joints; only they enter the window's mean and
+    heading, the others are zero in the result (the Predictor's missing joints).
     """
     assert windows.ndim == 4 and windows.shape[-1] == 3, \
         f'expected windows (B, T, J, 3), got {windows.shape}'
@@ -165,6 +205,8 @@ def normalise_input(windows: np.ndarray, input_mean: str, mean_m=None,
         assert mean.shape == (windows.shape[0],) + windows.shape[2:], \
             f'expected mean poses {(windows.shape[0],) + windows.shape[2:]}, got ' \
             f'{mean.shape}'
+    if input_mean == 'heading':
+        windows = face_forward(windows, valid)
     return ((windows - mean[:, None]) * valid[..., None]).astype(windows.dtype)
 
 

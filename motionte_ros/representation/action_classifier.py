@@ -51,7 +51,8 @@ from motionte_ros import checkpoint, cpu, skeleton
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
 from motionte_ros.label_filter import decide
-from motionte_ros.models.classifier import check_input_mean, fit_classifier, HISTORY_POOLS
+from motionte_ros.models.classifier import check_input_mean, face_forward, fit_classifier
+from motionte_ros.models.classifier import FIXED_POSE_MEANS, HISTORY_POOLS
 from motionte_ros.models.classifier import normalise_input, NS_PER_S, pool_history
 from motionte_ros.models.classifier import recent_mean_poses
 from motionte_ros.representation import corpus
@@ -81,7 +82,8 @@ class ClassifierTrainConfig:
     yaw_copies: int = 0
     # The mean pose subtracted from each window the encoder reads for the classifier
     # (models/classifier.INPUT_MEANS): the trial's, the window's own, a moving mean over
-    # about `recent_mean_s`, or 'fixed' (the training recordings' average mean pose).
+    # about `recent_mean_s`, 'fixed' (the training recordings' average mean pose), or
+    # 'heading' (the window turned to face +X, less the average training window so turned).
     input_mean: str = 'trial'
     recent_mean_s: float = 0.0           # 'recent': the moving mean's time constant
     train_stride_frames: int = 2         # frames between training windows of a recording
@@ -267,10 +269,13 @@ def _input_means(recordings, owner: np.ndarray, end_frames: np.ndarray, fps: flo
     Return the mean pose (N, 24, 3) taken off each window for the classifier, or None.
 
     In the recordings' normalised coordinates: 'recent', the RecentMeanPose at the
-    window's end; 'fixed', `fixed_m` (24, 3) less the recording's own mean pose.
+    window's end; 'fixed', `fixed_m` (24, 3) less the recording's own mean pose;
+    'heading' (whose windows are root-relative poses), `fixed_m` itself.
     """
-    if config.input_mean not in ('recent', 'fixed'):
+    if config.input_mean not in ('recent', 'fixed', 'heading'):
         return None
+    if config.input_mean == 'heading':
+        return np.broadcast_to(fixed_m, (len(owner),) + np.shape(fixed_m))
     out = np.empty((len(owner), skeleton.NUM_JOINTS, 3), dtype=np.float32)
     for rec in np.unique(owner):
         idx = np.flatnonzero(owner == rec)
@@ -325,6 +330,12 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
             recs = recs + swap_mean_poses(recs, config.mean_pose_swaps, config.seed)
             recs_classes = np.tile(recs_classes, config.mean_pose_swaps + 1)
         x, owner, ends = _windows(recs, range(len(recs)), ckpt.input_frames, stride)
+        if config.input_mean == 'heading':
+            # Turning needs the root-relative poses, not the poses less their trial's mean;
+            # the fixed pose is the average training window facing +X.
+            x = x + np.stack([r.mean_pose_m for r in recs])[owner][:, None]
+            if name == 'train':
+                fixed_m = face_forward(x).mean(axis=(0, 1))
         x = normalise_input(x, config.input_mean,
                             _input_means(recs, owner, ends, ckpt.fps, config, fixed_m))
         feats[name] = pooled_features(
@@ -355,7 +366,7 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
                                      recent_mean_s=config.recent_mean_s,
                                      fixed_mean_pose_m=tuple(
                                          float(v) for v in fixed_m.reshape(-1))
-                                     if config.input_mean == 'fixed' else ())
+                                     if config.input_mean in FIXED_POSE_MEANS else ())
     result = {'config': to_dict(config), 'checkpoint': str(ckpt.path),
               'classes': list(class_names), 'unknown_label': clf.config.unknown_label,
               'temperature': temperature, 'unknown_threshold': threshold,
