@@ -164,9 +164,10 @@ def face_forward(windows: np.ndarray, valid: Optional[np.ndarray] = None) -> np.
         axis += ((windows[:, :, li, :2] - windows[:, :, ri, :2]) * both).sum(axis=1)
     norm = np.hypot(axis[:, 0], axis[:, 1])
     turn = norm >= MIN_LATERAL_M
-    # The rotation taking the axis to +Y: cos = ay / |a|, sin = ax / |a|.
-    c = np.where(turn, axis[:, 1] / np.where(turn, norm, 1.0), 1.0)
-    s = np.where(turn, axis[:, 0] / np.where(turn, norm, 1.0), 0.0)
+    # The rotation taking the axis to +Y: cos = ay / |a|, sin = ax / |a| (none: cos 1, sin 0).
+    norm = np.where(turn, norm, 1.0)
+    c = np.where(turn, axis[:, 1] / norm, 1.0)
+    s = np.where(turn, axis[:, 0] / norm, 0.0)
     x, y = windows[..., 0], windows[..., 1]
     cb, sb = c[:, None, None], s[:, None, None]
     out = np.empty_like(windows)
