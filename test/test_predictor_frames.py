@@ -187,10 +187,15 @@ def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input
             worst_m = max(worst_m, float(np.abs(a.positions_m - b.positions_m).max()))
         assert worst_m < 1e-4, worst_m
         assert 'lost' not in by_body
-        # The frame in the unknown camera was dropped and counted.
-        diag = graph.wait_status('framed', 'predictor',
-                                 lambda s: 'drop/no_transform' in _values(s), 10.0)
-        assert int(_values(diag)['drop/no_transform']) == 6
+        # The 6 frames in the unknown camera (i = 0, 50, ..., 250) were dropped and counted.
+        # /diagnostics is periodic, so the newest status may predate the last drop: wait for
+        # 6, then one status more, which still says 6.
+        graph.wait_status('framed', 'predictor',
+                          lambda s: _values(s).get('drop/no_transform') == '6', 10.0)
+        seen = len(graph.statuses('framed', 'predictor'))
+        assert spin_until(graph.executor,
+                          lambda: len(graph.statuses('framed', 'predictor')) > seen, 10.0)
+        assert _values(graph.statuses('framed', 'predictor')[-1])['drop/no_transform'] == '6'
         assert 'no_transform' in framed_log.read_text()
 
         # Without the transform the camera body is 90 deg off and reported.
