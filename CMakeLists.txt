@@ -4,7 +4,7 @@ project(motionte_ros)
 # One ament_cmake package: rosidl generates the message types into the
 # `motionte_ros` Python package, and the hand-written Python package is
 # installed into that same package, so `motionte_ros.msg` and
-# `motionte_ros.predictor` import side by side.
+# `motionte_ros.online.predictor` import side by side.
 
 find_package(ament_cmake REQUIRED)
 find_package(ament_cmake_python REQUIRED)

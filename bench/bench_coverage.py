@@ -43,11 +43,13 @@ from statistics import NormalDist
 import sys
 from typing import Dict, List, Sequence
 
-from motionte_ros import checkpoint, cpu, metrics, skeleton
+from motionte_ros import cpu, metrics
+from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
-from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
+from motionte_ros.models import checkpoint
 from motionte_ros.models.uncertainty import interval_multipliers
-from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
+from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
 from motionte_ros.representation.calibration import CalibrateConfig, coverage_per_frame
 import numpy as np
 import torch

@@ -49,7 +49,7 @@ REAL_HZ = 60.0
 
 def _attack(scenario: str, count: int, stamp_ns: int) -> list:
     """Return `count` serialized Skeleton messages of the attack (built before it starts)."""
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     from motionte_ros.ros import conversions as conv
     from rclpy.serialization import serialize_message
     names, pose = skeleton.JOINT_NAMES, skeleton.rest_pose_m() + [3.0, 0.0, 0.9]
@@ -75,7 +75,7 @@ def run_scenario(model_path: Path, scenario: str, duration_s: float, warmup_s: f
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
     from diagnostic_msgs.msg import DiagnosticArray
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     from motionte_ros.memory import process_memory_mb
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv

@@ -42,10 +42,12 @@ import dataclasses
 import sys
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu, skeleton
+from motionte_ros import cpu
+from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
-from motionte_ros.label_filter import decide, evidence, LabelFilter, LabelFilterConfig
-from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.models import checkpoint
+from motionte_ros.online.label_filter import decide, evidence, LabelFilter, LabelFilterConfig
+from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
 from motionte_ros.representation import corpus
 import numpy as np
 

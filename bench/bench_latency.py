@@ -75,7 +75,7 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
     from diagnostic_msgs.msg import DiagnosticArray
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     from motionte_ros.memory import process_memory_mb
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv

@@ -52,7 +52,7 @@ def run(model: str, duration_s: float, rate_hz: float) -> list:
     import rclpy
     from lifecycle_msgs.msg import Transition
     from lifecycle_msgs.srv import ChangeState
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv
     from rclpy.executors import SingleThreadedExecutor

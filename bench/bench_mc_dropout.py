@@ -30,7 +30,8 @@ import sys
 import tempfile
 import time
 
-from motionte_ros import checkpoint, cpu
+from motionte_ros import cpu
+from motionte_ros.models import checkpoint
 from motionte_ros.models.uncertainty import mc_dropout_predict
 import numpy as np
 import torch
@@ -80,7 +81,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     path = args.checkpoint
     if path is None:
-        from motionte_ros.models.testing import make_tiny_checkpoint
+        from motionte_ros.training.tiny import make_tiny_checkpoint
         path = make_tiny_checkpoint(Path(tempfile.mkdtemp()) / 'tiny.pt')
     result = run(path, args.samples, args.bodies, args.threads, args.repeats)
     print(f"{result['model']} ({result['parameters']} parameters), {result['threads']} "

@@ -31,10 +31,11 @@ import statistics
 import sys
 import time
 
-from motionte_ros import cpu, skeleton
+from motionte_ros import cpu
+from motionte_ros.body import skeleton
 from motionte_ros.config import load_yaml, write_json
 from motionte_ros.models import registry
-from motionte_ros.train import prediction_loss, TrainConfig
+from motionte_ros.training.train import prediction_loss, TrainConfig
 import torch
 
 TARGETS = {'single_ms': 0.3, 'batched_windows_per_s': 20000, 'train_windows_per_s': 5000}

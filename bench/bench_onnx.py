@@ -49,7 +49,7 @@ if backend == 'torch':
     import torch
     torch.set_num_threads(1)
     t_import = time.perf_counter()
-    from motionte_ros import checkpoint
+    from motionte_ros.models import checkpoint
     net = checkpoint.load(model).model.eval()
     t_load = time.perf_counter()
     with torch.inference_mode():
@@ -74,7 +74,7 @@ print(json.dumps({'import_s': t_import - t0, 'load_s': t_load - t_import,
 def export(model_path: Path, onnx_path: Path, layers):
     """Export forecast + `layers` features to ONNX (batch dimension dynamic)."""
     import torch
-    from motionte_ros import checkpoint
+    from motionte_ros.models import checkpoint
     loaded = checkpoint.load(model_path)
     net = loaded.model.eval()
 
@@ -181,7 +181,7 @@ def main(argv=None) -> int:
 
 def loaded_feature(model: Path) -> str:
     """Return the encoder feature the checkpoint's classifier reads."""
-    from motionte_ros import checkpoint
+    from motionte_ros.models import checkpoint
     return checkpoint.load(model).classifier_feature
 
 

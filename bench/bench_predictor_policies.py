@@ -40,11 +40,13 @@ from pathlib import Path
 import sys
 from typing import Dict, List
 
-from motionte_ros import checkpoint, cpu, metrics, skeleton
+from motionte_ros import cpu, metrics
+from motionte_ros.body import skeleton
 from motionte_ros.data.dataset import DataConfig, resolve_data_root
 from motionte_ros.data.preprocess import normalize, resample
 from motionte_ros.data.readers import read_recording
-from motionte_ros.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.models import checkpoint
+from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
 import numpy as np
 import torch
 

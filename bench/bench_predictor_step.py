@@ -34,9 +34,11 @@ import statistics
 import sys
 import time
 
-from motionte_ros import checkpoint, cpu, paths, skeleton
+from motionte_ros import cpu, paths
+from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
-from motionte_ros.predictor import Predictor, PredictorConfig
+from motionte_ros.models import checkpoint
+from motionte_ros.online.predictor import Predictor, PredictorConfig
 import numpy as np
 import torch
 

@@ -63,7 +63,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from visualization_msgs.msg import MarkerArray
 mark('import rclpy + messages')
 from motionte_ros.ros import predictor_node
-from motionte_ros import checkpoint, skeleton
+from motionte_ros.models import checkpoint
+from motionte_ros.body import skeleton
 from rclpy.parameter import Parameter
 mark('other imports (node module)')
 rclpy.init()
@@ -99,7 +100,7 @@ def cpu_s(pid: int) -> float:
 def end_to_end(model: str, timeout_s: float = 120.0) -> dict:
     """Start one node process under 60 Hz input; return its start-up times (s from start)."""
     import rclpy
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     from motionte_ros.msg import MotionForecast, Skeleton
     from motionte_ros.ros import conversions as conv
     from rclpy.executors import SingleThreadedExecutor

@@ -29,7 +29,7 @@ import signal
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.msg import MotionForecast, Skeleton
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import make_executor, spin

@@ -33,9 +33,9 @@ import subprocess
 import sys
 import time
 
-from motionte_ros import demo
 from motionte_ros import paths
 from motionte_ros.msg import Skeleton
+from motionte_ros.tools import demo
 import numpy as np
 import rclpy
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy

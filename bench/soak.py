@@ -34,10 +34,10 @@ import sys
 import tempfile
 import time
 
-from motionte_ros import demo
 from motionte_ros import paths
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.tools import demo
 import rclpy
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
                      else min(2.0, 0.2 * args.minutes))
     model = args.model or paths.shipped_model()
     if model is None:
-        from motionte_ros.models.testing import make_tiny_checkpoint
+        from motionte_ros.training.tiny import make_tiny_checkpoint
         model = make_tiny_checkpoint(args.out_dir / 'tiny_synthetic.pt')
     clip = paths.find_file('recordings/07_05.amc')
     offsets = ', '.join(f'0.0, {SPACING_M * b}, 0.0' for b in range(BODIES))

@@ -28,7 +28,7 @@ from pathlib import Path
 import sys
 
 from motionte_ros.data.readers import read_recording
-from motionte_ros.frames import UpAxisConfig, UpAxisMonitor
+from motionte_ros.online.frames import UpAxisConfig, UpAxisMonitor
 import numpy as np
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'cmu' / 'asfamc'

@@ -27,11 +27,12 @@ import sys
 # only when their command runs, so `motionte data show` never imports torch.
 COMMANDS = {
     'data': ('motionte_ros.data.cli', 'build or inspect datasets (data build | data show)'),
-    'train': ('motionte_ros.train', 'train a model from a YAML config'),
-    'evaluate': ('motionte_ros.evaluate', 'score checkpoints and baselines (MPJPE per horizon)'),
+    'train': ('motionte_ros.training.train', 'train a model from a YAML config'),
+    'evaluate': ('motionte_ros.training.evaluate',
+                 'score checkpoints and baselines (MPJPE per horizon)'),
     'benchmark': ('motionte_ros.benchmarks.cli',
                   'regenerate a benchmark table (benchmark ours | cmu | h36m)'),
-    'bag': ('motionte_ros.bag', 'write recordings to rosbag2 files (bag export)'),
+    'bag': ('motionte_ros.tools.bag', 'write recordings to rosbag2 files (bag export)'),
     'classifier': ('motionte_ros.representation.action_classifier',
                    'put a calibrated action classifier with unknown onto a checkpoint'),
     'represent': ('motionte_ros.representation.cli',

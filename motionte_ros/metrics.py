@@ -27,7 +27,7 @@ counted from 1 (frame 1 is the first frame after the input window); at 60 Hz
 
 from typing import Dict, Sequence, Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import torch
 
 HORIZONS_MS: Tuple[int, ...] = (80, 160, 320, 400, 560, 1000)

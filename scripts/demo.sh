@@ -8,7 +8,7 @@
 #   bash scripts/demo.sh path/to/bag        # a rosbag2 folder of Skeleton messages
 #   bash scripts/demo.sh 16_15.bvh --fps 120          # a file the CMU index does not know
 #   bash scripts/demo.sh 16_15.amc --asf 16.asf --fps 120
-# Extra options go to motionte_ros.demo (--duration-s, --model, --out-dir, --fps, --asf).
+# Extra options go to motionte_ros.tools.demo (--duration-s, --model, --out-dir, --fps, --asf).
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bash "$repo/scripts/setup.sh"
@@ -19,4 +19,4 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 1 + $$ % 100 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 cd "$repo"
 # -P: import the installed package (what the nodes run), not the source tree.
-exec python -P -m motionte_ros.demo "$@"
+exec python -P -m motionte_ros.tools.demo "$@"

@@ -37,15 +37,15 @@ def pytest_configure(config):
 @pytest.fixture(scope='session')
 def tiny_checkpoint(tmp_path_factory):
     """Return the path of a tiny H-TE checkpoint trained on synthetic motion (seconds)."""
-    from motionte_ros.models.testing import make_tiny_checkpoint
+    from motionte_ros.training.tiny import make_tiny_checkpoint
     return make_tiny_checkpoint(tmp_path_factory.mktemp('tiny_checkpoint') / 'h_te_tiny.pt')
 
 
 @pytest.fixture(scope='session')
 def shipped_shape_checkpoint(tmp_path_factory):
     """Return a tiny H-TE checkpoint with the shipped model's window: 10 frames in, 100 out."""
-    from motionte_ros.models.testing import make_tiny_checkpoint
-    from motionte_ros.models.testing import SHIPPED_INPUT_FRAMES, SHIPPED_OUTPUT_FRAMES
+    from motionte_ros.training.tiny import make_tiny_checkpoint
+    from motionte_ros.training.tiny import SHIPPED_INPUT_FRAMES, SHIPPED_OUTPUT_FRAMES
     return make_tiny_checkpoint(tmp_path_factory.mktemp('shipped_shape') / 'h_te_tiny_in10.pt',
                                 SHIPPED_INPUT_FRAMES, SHIPPED_OUTPUT_FRAMES)
 

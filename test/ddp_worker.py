@@ -18,9 +18,9 @@ import os
 from pathlib import Path
 import sys
 
-from motionte_ros import train
 from motionte_ros.config import from_dict
-from motionte_ros.models.testing import tiny_train_config
+from motionte_ros.training import train
+from motionte_ros.training.tiny import tiny_train_config
 import torch
 
 

@@ -20,12 +20,13 @@ import math
 import os
 from pathlib import Path
 
-from motionte_ros import checkpoint, skeleton
-from motionte_ros.label_filter import decide
+from motionte_ros.body import skeleton
+from motionte_ros.models import checkpoint
 from motionte_ros.models.classifier import ClassifierConfig, face_forward, FeatureHistory
 from motionte_ros.models.classifier import normalise_input, pool_history, RecentMeanPose
 from motionte_ros.models.classifier import recent_mean_poses
-from motionte_ros.predictor import Predictor, PredictorConfig
+from motionte_ros.online.label_filter import decide
+from motionte_ros.online.predictor import Predictor, PredictorConfig
 from motionte_ros.representation import action_classifier as ac
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import layer_features

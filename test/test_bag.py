@@ -16,9 +16,10 @@
 
 from pathlib import Path
 
-from motionte_ros import bag, cli
+from motionte_ros import cli
 from motionte_ros.data.readers import read_recording
-from motionte_ros.replay import SkeletonSample
+from motionte_ros.tools import bag
+from motionte_ros.tools.replay import SkeletonSample
 import numpy as np
 import pytest
 

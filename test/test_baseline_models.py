@@ -16,14 +16,15 @@
 
 import math
 
-from motionte_ros import checkpoint, dct, evaluate, train
 from motionte_ros.config import from_dict
+from motionte_ros.data.synthetic import synthetic_windows
 from motionte_ros.data.windows import make_window_set
+from motionte_ros.models import checkpoint, dct
 from motionte_ros.models import registry
 from motionte_ros.models.gru import GRUConfig, interpolation_matrix, ResidualGRU
 from motionte_ros.models.h_te import limb_gather_index
 from motionte_ros.models.simlpe import SiMLPe, SiMLPeConfig
-from motionte_ros.models.testing import synthetic_windows
+from motionte_ros.training import evaluate, train
 import numpy as np
 import pytest
 import torch

@@ -26,7 +26,8 @@ from motionte_ros.benchmarks import cmu_benchmark, h36m as h36m_bench, native, o
 from motionte_ros.benchmarks.native import ModelSpec
 from motionte_ros.config import from_dict
 from motionte_ros.data import cmu_expmap, h36m
-from motionte_ros.models.testing import make_tiny_checkpoint, synthetic_windows
+from motionte_ros.data.synthetic import synthetic_windows
+from motionte_ros.training.tiny import make_tiny_checkpoint
 import numpy as np
 import pytest
 import torch
@@ -360,7 +361,7 @@ def test_ours_checks_the_targets_against_the_scores(tmp_path):
     from test_baseline_models import window_set
     ckpt = make_tiny_checkpoint(tmp_path / 'h_te_tiny.pt')
     windows = window_set(synthetic_windows(24, seed=7))
-    from motionte_ros.evaluate import EvalConfig
+    from motionte_ros.training.evaluate import EvalConfig
     results = ours.run([ckpt], EvalConfig(windows_per_action=0), windows=windows, fps=60.0)
     found = results['targets']
     assert found['best_h_te'] == 'h_te_tiny' and found['gru'] is None

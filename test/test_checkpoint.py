@@ -18,8 +18,9 @@ import os
 from pathlib import Path
 import pickle
 
-from motionte_ros import checkpoint, skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data.labels import CLASS_NAMES
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
 from motionte_ros.models import uncertainty
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
@@ -39,7 +40,8 @@ def _save(path, **kw):
     clf = ActionClassifier(ClassifierConfig(input_units=5, num_classes=len(CLASS_NAMES)))
     checkpoint.save(path, model, fps=60.0, classifier=clf, train_config={'seed': 0},
                     metrics={'best_val_mpjpe_mm': 12.5}, data_fingerprint='abc',
-                    data_summary={'splits': {'train': {'windows': 3}}}, **kw)
+                    data_summary={'splits': {'train': {'windows': 3}}},
+                    class_names=CLASS_NAMES, **kw)
     return model.eval(), clf.eval()
 
 
@@ -160,6 +162,15 @@ def test_checkpoint_without_classifier(tmp_path):
                     fps=50.0)
     loaded = checkpoint.load(path)
     assert loaded.classifier is None and loaded.model_name == 's_te' and loaded.fps == 50.0
+
+
+def test_checkpoint_holds_the_class_names_it_was_given(tmp_path):
+    model = registry.build('h_te', CONFIG)
+    clf = ActionClassifier(ClassifierConfig(input_units=5, num_classes=2))
+    with pytest.raises(ValueError, match='2 classes but 0 class names'):
+        checkpoint.save(tmp_path / 'm.pt', model, fps=60.0, classifier=clf)
+    checkpoint.save(tmp_path / 'm.pt', model, fps=60.0, classifier=clf, class_names=('a', 'b'))
+    assert checkpoint.load(tmp_path / 'm.pt').class_names == ('a', 'b')
 
 
 def test_shipped_model_describes_itself():

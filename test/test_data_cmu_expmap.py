@@ -17,8 +17,8 @@
 import os
 from pathlib import Path
 
-from motionte_ros import kinematics
-from motionte_ros import skeleton
+from motionte_ros.body import kinematics
+from motionte_ros.body import skeleton
 from motionte_ros.data import cmu_expmap
 from motionte_ros.data.recording import MotionFileError
 import numpy as np

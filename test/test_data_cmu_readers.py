@@ -17,7 +17,7 @@
 import os
 from pathlib import Path
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data import asf_amc
 from motionte_ros.data import bvh
 from motionte_ros.data import cmu_body

@@ -18,7 +18,7 @@ import json
 import os
 from pathlib import Path
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data import deepmimic
 from motionte_ros.data.recording import MotionFileError
 import numpy as np

@@ -14,7 +14,7 @@
 
 """Tests of the Human3.6M exp-map reader on files the tests write."""
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data import h36m
 from motionte_ros.data import labels
 from motionte_ros.data.recording import MotionFileError

@@ -20,7 +20,7 @@ import subprocess
 import sys
 
 from motionte_ros.models import registry
-from motionte_ros.models.testing import tiny_train_config
+from motionte_ros.training.tiny import tiny_train_config
 import torch
 
 torch.set_num_threads(1)

@@ -17,10 +17,10 @@
 import json
 from pathlib import Path
 
-from motionte_ros import demo
 from motionte_ros.data import cmu_index
 from motionte_ros.data.readers import read_user_recording, RecordingOptions
 from motionte_ros.data.recording import MotionFileError
+from motionte_ros.tools import demo
 import pytest
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures' / 'cmu'

@@ -14,9 +14,9 @@
 
 """Diagnostics semantics on synthetic event times (no ROS graph)."""
 
-from motionte_ros.diagnostics import (ERROR, foreign_publishers, FrequencyStatus, HealthConfig,
-                                      OK, PredictorHealth, RecentCounts, STALE, TimeStampStatus,
-                                      WARN)
+from motionte_ros.online.diagnostics import (ERROR, foreign_publishers, FrequencyStatus,
+                                             HealthConfig, OK, PredictorHealth, RecentCounts,
+                                             STALE, TimeStampStatus, WARN)
 import pytest
 
 

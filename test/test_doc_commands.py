@@ -166,7 +166,7 @@ def test_the_docs_show_commands_with_the_shipped_model():
 @pytest.mark.slow
 def test_every_doc_command_with_the_shipped_model_runs(tmp_path, shipped_shape_checkpoint,
                                                        monkeypatch, capsys):
-    from motionte_ros import checkpoint
+    from motionte_ros.models import checkpoint
     loaded = checkpoint.load(shipped_shape_checkpoint)
     assert (loaded.input_frames, loaded.output_frames) == (10, 100)
     monkeypatch.chdir(tmp_path)
@@ -179,7 +179,7 @@ def test_every_doc_command_with_the_shipped_model_runs(tmp_path, shipped_shape_c
             printed = capsys.readouterr()
             assert code == 0, f'{page}: {command}\n{printed.out[-2000:]}\n{printed.err[-2000:]}'
         elif argv[0] == 'scripts/demo.sh':
-            from motionte_ros import demo
+            from motionte_ros.tools import demo
             code = demo.main(rewrite(argv[1:]))
             printed = capsys.readouterr()
             assert code == 0, f'{page}: {command}\n{printed.out[-2000:]}'

@@ -17,9 +17,12 @@
 import json
 from pathlib import Path
 
-from motionte_ros import evaluate, metrics, plots, skeleton
+from motionte_ros import metrics
+from motionte_ros.body import skeleton
 from motionte_ros.data.labels import CLASS_NAMES
-from motionte_ros.models.testing import make_tiny_checkpoint, synthetic_windows
+from motionte_ros.data.synthetic import synthetic_windows
+from motionte_ros.training import evaluate, plots
+from motionte_ros.training.tiny import make_tiny_checkpoint
 import numpy as np
 import pytest
 import torch
@@ -101,7 +104,7 @@ def test_mismatched_frame_rate_is_refused(tiny):
 
 
 def test_a_model_observing_fewer_frames_sees_the_last_frames_of_each_window(tmp_path):
-    from motionte_ros import checkpoint
+    from motionte_ros.models import checkpoint
     from motionte_ros.models import registry
     torch.manual_seed(0)
     short = registry.build('s_te', {'input_frames': 40, 'output_frames': 100})
@@ -146,9 +149,9 @@ def test_everyday_set_holds_other_trials_and_the_split_slowed_down(tmp_path):
 
 
 def test_evaluate_command_scores_the_everyday_set_of_a_split(tmp_path, capsys):
-    from motionte_ros import train
+    from motionte_ros.training import train
     from motionte_ros.config import from_dict
-    from motionte_ros.models.testing import tiny_train_config
+    from motionte_ros.training.tiny import tiny_train_config
     fixtures = Path(__file__).resolve().parent / 'fixtures'
     model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
              'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,

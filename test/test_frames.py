@@ -16,10 +16,10 @@
 
 from pathlib import Path
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data.readers import read_recording
-from motionte_ros.frames import (angle_from_z_deg, RigidTransform, StaticTransform,
-                                 up_direction, UpAxisConfig, UpAxisMonitor)
+from motionte_ros.online.frames import (angle_from_z_deg, RigidTransform, StaticTransform,
+                                        up_direction, UpAxisConfig, UpAxisMonitor)
 import numpy as np
 import pytest
 

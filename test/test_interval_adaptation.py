@@ -16,7 +16,7 @@
 
 import math
 
-from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
+from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 import numpy as np
 import pytest
 
@@ -119,7 +119,8 @@ def test_the_coverage_benchmark_scores_static_and_adapted_intervals(tiny_checkpo
                                                                     monkeypatch):
     import importlib.util
     from pathlib import Path
-    from motionte_ros import checkpoint, skeleton
+    from motionte_ros.models import checkpoint
+    from motionte_ros.body import skeleton
     path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_coverage.py'
     spec = importlib.util.spec_from_file_location('bench_coverage', path)
     bench = importlib.util.module_from_spec(spec)

@@ -16,8 +16,8 @@
 
 import math
 
-from motionte_ros import label_filter
-from motionte_ros.label_filter import LabelFilter, LabelFilterConfig
+from motionte_ros.online import label_filter
+from motionte_ros.online.label_filter import LabelFilter, LabelFilterConfig
 import numpy as np
 import pytest
 

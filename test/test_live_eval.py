@@ -14,8 +14,8 @@
 
 """Live evaluation: forecasts scored against later frames, checked against hand values."""
 
-from motionte_ros import skeleton
-from motionte_ros.live_eval import LiveEvalConfig, LiveEvaluator
+from motionte_ros.body import skeleton
+from motionte_ros.online.live_eval import LiveEvalConfig, LiveEvaluator
 import numpy as np
 import pytest
 import torch

@@ -19,9 +19,10 @@ from pathlib import Path
 from geometry_msgs.msg import Point
 from hypothesis import given, settings, strategies as st
 
-from motionte_ros import label_filter, skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.online import label_filter
 from motionte_ros.ros import conversions as conv
 import numpy as np
 import pytest

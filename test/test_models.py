@@ -14,7 +14,8 @@
 
 """Temporal encoders, baselines, classifier and MC dropout: shapes, structure, values."""
 
-from motionte_ros import dct, skeleton
+from motionte_ros.body import skeleton
+from motionte_ros.models import dct
 from motionte_ros.models import registry
 from motionte_ros.models.base import drop_joints, init_weight_
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig

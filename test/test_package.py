@@ -67,7 +67,7 @@ def test_setup_is_idempotent_and_gives_a_working_environment(tmp_path):
     assert elapsed_s < 30, f'a no-change set-up took {elapsed_s:.1f} s'
     # A fresh shell with only the environment file: rclpy and the messages import.
     check = ('import rclpy; from motionte_ros.msg import MotionForecast; '
-             'import motionte_ros.skeleton; print(MotionForecast().num_frames)')
+             'import motionte_ros.body.skeleton; print(MotionForecast().num_frames)')
     env = {k: v for k, v in os.environ.items()
            if k not in ('PYTHONPATH', 'LD_LIBRARY_PATH', '_ROS_WHEELS_BOOTSTRAP_COMPLETE')}
     result = subprocess.run(
@@ -131,4 +131,4 @@ def test_pip_wheel_ships_the_library_and_the_motionte_command(source_copy, tmp_p
         names = wheel.namelist()
         entry_points = next(n for n in names if n.endswith('entry_points.txt'))
         assert 'motionte = motionte_ros.cli:main' in wheel.read(entry_points).decode()
-    assert 'motionte_ros/skeleton.py' in names and 'motionte_ros/cli.py' in names
+    assert 'motionte_ros/body/skeleton.py' in names and 'motionte_ros/cli.py' in names

@@ -60,7 +60,7 @@ def _model() -> str:
     shipped = sorted(folder.glob('*.pt'))
     if shipped:
         return ''   # predict.yaml's model_path (the shipped model)
-    from motionte_ros.models.testing import make_tiny_checkpoint
+    from motionte_ros.training.tiny import make_tiny_checkpoint
     return str(make_tiny_checkpoint(Path(tempfile.mkdtemp()) / 'tiny.pt'))
 
 

@@ -19,9 +19,10 @@ import dataclasses
 from pathlib import Path
 
 from hypothesis import given, HealthCheck, settings, strategies as st
-from motionte_ros import checkpoint, skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import normalize
-from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig
+from motionte_ros.models import checkpoint
+from motionte_ros.online.predictor import ACCEPTED, Predictor, PredictorConfig
 import numpy as np
 import pytest
 import torch
@@ -277,7 +278,7 @@ def test_published_uncertainty_is_the_stored_calibration_applied_to_the_input(lo
 
 
 def test_each_bodys_sigma_adapts_to_its_own_errors_and_a_reset_restarts_it(loaded):
-    from motionte_ros.interval_adaptation import IntervalAdaptationConfig
+    from motionte_ros.online.interval_adaptation import IntervalAdaptationConfig
     fast = IntervalAdaptationConfig(gain_per_s=3.0)
     on = Predictor(loaded, PredictorConfig(uncertainty_samples=4, uncertainty_adaptation=fast))
     off = Predictor(loaded, PredictorConfig(uncertainty_samples=4, adapt_uncertainty=False))

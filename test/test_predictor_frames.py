@@ -25,7 +25,7 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from geometry_msgs.msg import PoseArray, TransformStamped  # noqa: E402
-from motionte_ros import skeleton  # noqa: E402
+from motionte_ros.body import skeleton  # noqa: E402
 from motionte_ros.data.readers import read_recording  # noqa: E402
 from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
@@ -264,7 +264,7 @@ def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
 
 
 def test_transform_message_reads_as_the_static_transform():
-    from motionte_ros.frames import RigidTransform
+    from motionte_ros.online.frames import RigidTransform
     msg = TransformStamped()
     msg.header.frame_id, msg.child_frame_id = 'world', CAMERA
     x, y, z, w = CAMERA_ROTATION.as_quat()

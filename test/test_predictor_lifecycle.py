@@ -21,7 +21,7 @@ rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402, I100
 from lifecycle_msgs.msg import State, Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState, GetState  # noqa: E402
-from motionte_ros import skeleton  # noqa: E402
+from motionte_ros.body import skeleton  # noqa: E402
 from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402

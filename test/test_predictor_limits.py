@@ -14,8 +14,9 @@
 
 """The pure predictor under floods: body ids, joint names, long strings (no ROS)."""
 
-from motionte_ros import checkpoint, skeleton
-from motionte_ros.predictor import ACCEPTED, Predictor, PredictorConfig
+from motionte_ros.body import skeleton
+from motionte_ros.models import checkpoint
+from motionte_ros.online.predictor import ACCEPTED, Predictor, PredictorConfig
 import numpy as np
 import pytest
 

@@ -23,10 +23,12 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
 from geometry_msgs.msg import Point, Pose, PoseArray  # noqa: E402
-from motionte_ros import checkpoint, skeleton, trackers  # noqa: E402
+from motionte_ros.body import skeleton  # noqa: E402
+from motionte_ros.models import checkpoint  # noqa: E402
 from motionte_ros.msg import ActionEstimate, MotionFeatures  # noqa: E402
 from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
-from motionte_ros.predictor import Predictor, PredictorConfig  # noqa: E402
+from motionte_ros.online import trackers  # noqa: E402
+from motionte_ros.online.predictor import Predictor, PredictorConfig  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy  # noqa: E402

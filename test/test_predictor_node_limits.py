@@ -31,7 +31,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402, I100
-from motionte_ros import skeleton  # noqa: E402
+from motionte_ros.body import skeleton  # noqa: E402
 from motionte_ros.msg import MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402

@@ -16,7 +16,7 @@
 
 import math
 
-from motionte_ros.predictor_parameters import PARAMETERS, validate_parameter
+from motionte_ros.online.predictor_parameters import PARAMETERS, validate_parameter
 import pytest
 
 HOSTILE_NUMBERS = (math.nan, math.inf, -math.inf, 1e308, -1e308, 1e-300, 1e9, 100000)

@@ -14,10 +14,10 @@
 
 """The pure replay schedule: which frame is due when, with which stamp."""
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data.recording import Recording
-from motionte_ros.replay import ReplaySchedule, ReplaySettings, ReplaySource, SkeletonSample
-from motionte_ros.replay import source_from_recording, sources_from_samples
+from motionte_ros.tools.replay import ReplaySchedule, ReplaySettings, ReplaySource, SkeletonSample
+from motionte_ros.tools.replay import source_from_recording, sources_from_samples
 import numpy as np
 import pytest
 

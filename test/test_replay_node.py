@@ -25,10 +25,11 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from motionte_ros import bag, demo, skeleton  # noqa: E402, I100
+from motionte_ros.body import skeleton  # noqa: E402, I100
 from motionte_ros.data.readers import read_recording  # noqa: E402
 from motionte_ros.msg import ForecastError, MotionForecast, Skeleton  # noqa: E402
 from motionte_ros.ros import conversions as conv  # noqa: E402
+from motionte_ros.tools import bag, demo  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy  # noqa: E402
 from ros_helpers import node_process, ros_context, spin_until  # noqa: E402

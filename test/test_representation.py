@@ -18,14 +18,17 @@ import math
 import os
 from pathlib import Path
 
-from motionte_ros import checkpoint, evaluate, skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data import labels, preprocess
 from motionte_ros.data.readers import read_recording
+from motionte_ros.data.synthetic import synthetic_windows
+from motionte_ros.models import checkpoint
 from motionte_ros.models import uncertainty
-from motionte_ros.models.testing import make_tiny_checkpoint, synthetic_windows
 from motionte_ros.representation import calibration, classification, corpus, dsae
 from motionte_ros.representation import cli as represent_cli
 from motionte_ros.representation import finetune, missing_limbs, pictures
+from motionte_ros.training import evaluate
+from motionte_ros.training.tiny import make_tiny_checkpoint
 import numpy as np
 import pytest
 import torch
@@ -480,8 +483,8 @@ def test_a_model_observing_fewer_frames_runs_every_experiment_on_the_last_frames
         windows, tmp_path):
     # The shipped model observes 10 frames; the experiments' windows hold 100.
     from motionte_ros.config import from_dict
-    from motionte_ros.models.testing import tiny_train_config
-    from motionte_ros import train
+    from motionte_ros.training.tiny import tiny_train_config
+    from motionte_ros.training import train
     config = tiny_train_config(tmp_path / 'short.pt', synthetic_windows=128, epochs=1,
                                classifier_epochs=0)
     config['model_config'] = {**config['model_config'], 'input_frames': 10}

@@ -14,7 +14,8 @@
 
 """Tracker joint-name mappings onto the standard body."""
 
-from motionte_ros import skeleton, trackers
+from motionte_ros.body import skeleton
+from motionte_ros.online import trackers
 import numpy as np
 import pytest
 

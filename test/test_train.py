@@ -16,9 +16,10 @@
 
 from pathlib import Path
 
-from motionte_ros import checkpoint, train
 from motionte_ros.config import from_dict
-from motionte_ros.models.testing import tiny_train_config
+from motionte_ros.models import checkpoint
+from motionte_ros.training import train
+from motionte_ros.training.tiny import tiny_train_config
 import pytest
 import torch
 

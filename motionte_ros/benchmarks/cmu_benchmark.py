@@ -272,7 +272,7 @@ def main(argv=None) -> int:
 
 def plot(results: Dict[str, Any], path) -> Path:
     """Write the error-against-horizon PNG: every model and MSR-GCN's published mean."""
-    from motionte_ros import plots
+    from motionte_ros.training import plots
     curves = {n: r['average'] for n, r in results['models'].items()}
     for name, ref in (results.get('published') or {}).items():
         present = [k for k in ref['rows'] if k.startswith('mean of')]

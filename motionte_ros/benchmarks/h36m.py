@@ -180,7 +180,8 @@ def load_windows(config: H36MBenchmarkConfig, files: Dict[str, Any]
 
 def cross_dataset(config: H36MBenchmarkConfig, absent: Sequence[str] = ()) -> Dict[str, Any]:
     """Score the CMU-trained checkpoints on every cross subject's H3.6M files, per action."""
-    from motionte_ros import checkpoint, evaluate
+    from motionte_ros.models import checkpoint
+    from motionte_ros.training import evaluate
     first = checkpoint.load(config.cross_checkpoints[0])
     fps, input_frames, output_frames = first.fps, first.input_frames, first.output_frames
     root = Path(config.data)
@@ -276,7 +277,7 @@ def published_reference(actions: Sequence[str], horizons_ms: Sequence[int]) -> D
 
 def format_all(results: Dict[str, Any], config: H36MBenchmarkConfig) -> str:
     """Return the protocol table and, if run, the cross-dataset table."""
-    from motionte_ros import evaluate
+    from motionte_ros.training import evaluate
     coverage = results.get('coverage') or {}
     scored = coverage.get('scored_actions', list(config.actions))
     covers = f'{len(scored)} of the 15 actions' if set(scored) <= set(ACTIONS) else \
@@ -329,7 +330,7 @@ def main(argv: Sequence[str] = None) -> int:
 
 def plot(results: Dict[str, Any], path) -> Path:
     """Write the error-against-horizon PNG, one panel each for figure_panels(results)."""
-    from motionte_ros import plots
+    from motionte_ros.training import plots
     return plots.plot_error_panels(figure_panels(results), path, title='Human3.6M')
 
 

@@ -45,9 +45,10 @@ import sys
 import time
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
-from motionte_ros import cpu, metrics, train
+from motionte_ros import cpu, metrics
 from motionte_ros.config import from_dict, to_dict
 from motionte_ros.models import registry
+from motionte_ros.training import train
 import numpy as np
 import torch
 
@@ -392,7 +393,7 @@ def relative_gap(ours: Mapping, reference: Mapping) -> Dict[Any, float]:
 
 def format_results(results: Dict[str, Any], title: str) -> str:
     """Return the benchmark's tables: models and published numbers, per horizon (ms)."""
-    from motionte_ros.evaluate import format_table  # the package's one table layout
+    from motionte_ros.training.evaluate import format_table  # the package's one table layout
     lines = [title, format_table(results)]
     published = results.get('published') or {}
     gaps = results.get('gaps') or {}

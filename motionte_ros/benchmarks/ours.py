@@ -31,10 +31,11 @@ baseline at 560 and 1000 ms.
 import argparse
 from typing import Any, Dict, Optional, Sequence
 
-from motionte_ros import checkpoint, evaluate
 from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.config import from_dict, load_yaml, write_json
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
+from motionte_ros.training import evaluate
 import numpy as np
 
 
@@ -125,7 +126,7 @@ def main(argv=None) -> int:
     if args.json:
         write_json(args.json, results)
     if args.png:
-        from motionte_ros import plots
+        from motionte_ros.training import plots
         plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},
                                     args.png, title='ours: CMU, 60 Hz, standard body')
     return 0

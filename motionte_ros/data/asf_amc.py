@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional, Tuple
 
-from motionte_ros import kinematics
+from motionte_ros.body import kinematics
 from motionte_ros.data import cmu_body
 from motionte_ros.data import cmu_index
 from motionte_ros.data import labels

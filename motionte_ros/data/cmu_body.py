@@ -27,8 +27,8 @@ forward, Y left, Z up.  Hence p_std = Q @ p_cmu and R_std = Q @ R @ Q^T.
 
 from typing import Dict, Mapping, Tuple
 
-from motionte_ros import kinematics
-from motionte_ros import skeleton
+from motionte_ros.body import kinematics
+from motionte_ros.body import skeleton
 import numpy as np
 
 # Metres per ASF length unit for the CMU `:units length 0.45` (inches / 0.45).

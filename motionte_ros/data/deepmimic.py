@@ -54,8 +54,8 @@ from pathlib import Path
 from typing import Dict, Optional, Tuple
 import xml.etree.ElementTree as ElementTree
 
-from motionte_ros import kinematics
-from motionte_ros import skeleton
+from motionte_ros.body import kinematics
+from motionte_ros.body import skeleton
 from motionte_ros.data import labels
 from motionte_ros.data import preprocess
 from motionte_ros.data.recording import MotionFileError, Recording

@@ -17,7 +17,7 @@
 from typing import Optional
 
 from matplotlib.figure import Figure
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 
 LIMB_COLOURS = {'trunk': 'black', 'left_arm': 'tab:blue', 'right_arm': 'tab:red',

@@ -50,8 +50,8 @@ the standard body.
 from pathlib import Path
 from typing import Optional, Sequence, Tuple
 
-from motionte_ros import kinematics
-from motionte_ros import skeleton
+from motionte_ros.body import kinematics
+from motionte_ros.body import skeleton
 from motionte_ros.data import labels
 from motionte_ros.data.recording import MotionFileError, Recording
 import numpy as np

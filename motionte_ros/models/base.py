@@ -27,7 +27,7 @@ offsets; `residual_gate` learns the weight of that pose in each output
 number (T_out x J x 3, from 1), so far horizons can fall back towards the
 trial's mean pose (0 in normalised coordinates); `output_dct_coefficients`
 K > 0 makes the output layer predict the K lowest DCT coefficients over
-time of each output coordinate (motionte_ros.dct), expanded to T_out frames
+time of each output coordinate (motionte_ros.models.dct), expanded to T_out frames
 by the inverse DCT: the forecast is smooth and the output layer, most of
 the weights, is K / T_out its size; `relative_input` feeds the encoder the
 window minus its last pose, and `relative_anchor` with it puts the last pose
@@ -58,7 +58,8 @@ At inference dropout is off; Monte-Carlo dropout
 import math
 from typing import Dict, Tuple
 
-from motionte_ros import dct, skeleton
+from motionte_ros.body import skeleton
+from motionte_ros.models import dct
 import torch
 from torch import nn
 

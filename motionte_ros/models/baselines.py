@@ -16,7 +16,7 @@
 
 from dataclasses import dataclass
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import torch
 from torch import nn
 

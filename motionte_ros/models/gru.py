@@ -38,7 +38,7 @@ model (input dropout, scheduled by the trainer, drops whole joints).
 from dataclasses import dataclass
 from typing import Dict
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.models.base import drop_joints
 import torch
 from torch import nn

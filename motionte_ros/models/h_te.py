@@ -32,7 +32,7 @@ weight; limbs of different sizes are gathered into one zero-padded batch of
 from dataclasses import dataclass
 from typing import Dict, Sequence, Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.models.base import GroupedLinear, TemporalEncoder
 import torch
 from torch import nn

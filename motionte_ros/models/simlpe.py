@@ -17,7 +17,7 @@ siMLPe-style baseline (Guo et al., WACV 2023): DCT over time, MLP blocks, residu
 
 Implemented from the paper's description: the observed window (B, T_in, J, 3)
 is flattened to (B, T_in, D = 3 J), moved into the frequency domain with the
-orthonormal DCT over time (motionte_ros.dct), passed through a linear layer
+orthonormal DCT over time (motionte_ros.models.dct), passed through a linear layer
 on the pose dimension, `blocks` MLP blocks and a second linear layer, moved
 back with the inverse DCT, and added to the last observed pose.  Each block
 mixes time (a fully connected layer across the T_in coefficients) and then
@@ -34,7 +34,8 @@ layer starts near zero, so an untrained model is the zero-velocity baseline.
 from dataclasses import dataclass
 from typing import Dict
 
-from motionte_ros import dct, skeleton
+from motionte_ros.body import skeleton
+from motionte_ros.models import dct
 from motionte_ros.models.base import drop_joints
 import torch
 from torch import nn

@@ -47,14 +47,16 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu, skeleton
+from motionte_ros import cpu
+from motionte_ros.body import skeleton
 from motionte_ros.config import load_yaml, to_dict, write_json
 from motionte_ros.data import labels as action_labels
-from motionte_ros.label_filter import decide
+from motionte_ros.models import checkpoint
 from motionte_ros.models.classifier import check_input_mean, face_forward, fit_classifier
 from motionte_ros.models.classifier import FIXED_POSE_MEANS, HISTORY_POOLS
 from motionte_ros.models.classifier import normalise_input, NS_PER_S, pool_history
 from motionte_ros.models.classifier import recent_mean_poses
+from motionte_ros.online.label_filter import decide
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import cap_per_class, layer_features
 import numpy as np

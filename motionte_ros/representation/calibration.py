@@ -46,11 +46,13 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, Mapping, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu, evaluate, metrics
+from motionte_ros import cpu, metrics
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
-from motionte_ros.interval_adaptation import GAUSSIAN_1SD  # 0.6827
+from motionte_ros.models import checkpoint
 from motionte_ros.models import uncertainty
 from motionte_ros.models.uncertainty import CALIBRATION_KEY, mc_dropout_predict
+from motionte_ros.online.interval_adaptation import GAUSSIAN_1SD  # 0.6827
+from motionte_ros.training import evaluate
 import numpy as np
 import torch
 

@@ -37,9 +37,10 @@ import sys
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 import matplotlib
-from motionte_ros import checkpoint, cpu
+from motionte_ros import cpu
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
 from motionte_ros.models.classifier import ActionClassifier, fit_classifier
 from motionte_ros.representation import corpus

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import math
 from typing import Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 import torch
 from torch import nn

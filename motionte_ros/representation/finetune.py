@@ -33,11 +33,14 @@ import sys
 import time
 from typing import Any, Dict, Tuple
 
-from motionte_ros import checkpoint, cpu, evaluate, metrics, skeleton
+from motionte_ros import cpu, metrics
+from motionte_ros.body import skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
-from motionte_ros.train import prediction_loss
+from motionte_ros.training import evaluate
+from motionte_ros.training.train import prediction_loss
 import numpy as np
 import torch
 
@@ -164,7 +167,7 @@ def run(checkpoint_path, config: FinetuneConfig = FinetuneConfig(), output=None,
                         train_config={**ckpt.train_config, 'finetune': to_dict(config)},
                         metrics=metrics_out, data_fingerprint=ckpt.data_fingerprint,
                         data_summary=ckpt.data_summary,
-                        extra={'finetuned_from': str(ckpt.path)})
+                        extra={'finetuned_from': str(ckpt.path)}, class_names=ckpt.class_names)
         result['written'] = str(output)
     return result
 

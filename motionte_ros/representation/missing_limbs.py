@@ -30,9 +30,12 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu, evaluate, metrics, skeleton
+from motionte_ros import cpu, metrics
+from motionte_ros.body import skeleton
 from motionte_ros.config import load_yaml, to_dict, write_json
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
+from motionte_ros.training import evaluate
 import numpy as np
 import torch
 from torch import nn

@@ -34,14 +34,16 @@ import sys
 from typing import Any, Dict, List, Sequence, Tuple
 
 import matplotlib
-from motionte_ros import checkpoint, cpu, skeleton
+from motionte_ros import cpu
+from motionte_ros.body import skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data import labels
 from motionte_ros.data.dataset import build_dataset, DataConfig
 from motionte_ros.data.filmstrip import draw_filmstrip, LIMB_COLOURS
-from motionte_ros.evaluate import for_windows
+from motionte_ros.models import checkpoint
 from motionte_ros.representation import corpus
 from motionte_ros.representation.classification import layer_features
+from motionte_ros.training.evaluate import for_windows
 import numpy as np
 import torch
 

@@ -30,11 +30,11 @@ from typing import Mapping, Optional, Sequence, Tuple
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseArray, TransformStamped
-from motionte_ros import skeleton
-from motionte_ros.frames import RigidTransform
-from motionte_ros.label_filter import ActionLabel
+from motionte_ros.body import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
 from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.online.frames import RigidTransform
+from motionte_ros.online.label_filter import ActionLabel
 import numpy as np
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA, Header

@@ -19,7 +19,7 @@ Subscribes to the Skeleton topic and the predictor's forecasts (and action
 labels, which it logs); publishes the running error per horizon and body as
 ForecastError on `~/error` (the model's, and the zero-velocity baseline's
 under model_name 'zero_velocity') and on /diagnostics.  The matching is
-motionte_ros.live_eval.  With `report_path` set it also writes a JSON report
+motionte_ros.online.live_eval.  With `report_path` set it also writes a JSON report
 (errors, counts, the latest fully scored forecast with its truth), which the
 demo turns into a figure.
 """
@@ -32,8 +32,8 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from motionte_ros.live_eval import LiveEvalConfig, LiveEvaluator
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionForecast, Skeleton
+from motionte_ros.online.live_eval import LiveEvalConfig, LiveEvaluator
 from motionte_ros.ros import conversions
 from motionte_ros.ros.spin import run_node
 import numpy as np

@@ -15,7 +15,7 @@
 """
 The predictor node: skeleton topics in; forecasts, features, actions, markers out.
 
-All logic lives in motionte_ros.predictor (pure); this node only wires topics,
+All logic lives in motionte_ros.online.predictor (pure); this node only wires topics,
 parameters and timers to it.  A body's forecast is computed right in the
 input callback when the body is due (lowest input-to-forecast latency); a
 timer at predict_rate_hz forgets stale bodies, and with infer_on_input off it
@@ -39,15 +39,18 @@ from typing import Dict, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from motionte_ros import checkpoint, cpu, diagnostics, paths, skeleton, trackers
-from motionte_ros.frames import RigidTransform, StaticTransform, UpAxisMonitor
+from motionte_ros import cpu, paths
+from motionte_ros.body import skeleton
 from motionte_ros.memory import process_memory_mb
 from motionte_ros.metrics import horizon_frame
+from motionte_ros.models import checkpoint
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
-from motionte_ros.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
-                                    RESET_REASONS)
-from motionte_ros.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
-                                               ParameterSpec, validate_parameter)
+from motionte_ros.online import diagnostics, trackers
+from motionte_ros.online.frames import RigidTransform, StaticTransform, UpAxisMonitor
+from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
+                                           RESET_REASONS)
+from motionte_ros.online.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
+                                                      ParameterSpec, validate_parameter)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np

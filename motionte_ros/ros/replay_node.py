@@ -18,7 +18,7 @@ Replay node: plays motion files and Skeleton bags as Skeleton messages.
 Every file the data layer reads (CMU ASF/AMC, BVH, Human3.6M and CMU
 exp-map, DeepMimic) becomes one body; a rosbag2 folder (mcap or sqlite3)
 gives back the bodies it recorded.  The schedule (rate, loops, offsets,
-stamps) is motionte_ros.replay; this node only loads, times and publishes.
+stamps) is motionte_ros.tools.replay; this node only loads, times and publishes.
 """
 
 from pathlib import Path
@@ -26,13 +26,14 @@ import sys
 import time
 from typing import List
 
-from motionte_ros import bag, paths
+from motionte_ros import paths
 from motionte_ros.data.readers import describe_rate, read_user_recording, RecordingOptions
 from motionte_ros.msg import Skeleton
-from motionte_ros.replay import ReplaySchedule, ReplaySettings, ReplaySource
-from motionte_ros.replay import source_from_recording, sources_from_samples
 from motionte_ros.ros import conversions
 from motionte_ros.ros.spin import run_node
+from motionte_ros.tools import bag
+from motionte_ros.tools.replay import ReplaySchedule, ReplaySettings, ReplaySource
+from motionte_ros.tools.replay import source_from_recording, sources_from_samples
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node

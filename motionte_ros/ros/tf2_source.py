@@ -23,7 +23,7 @@ listener spins on a thread of its own, so a lookup that waits (at most
 
 from typing import Optional
 
-from motionte_ros.frames import RigidTransform, TransformSource
+from motionte_ros.online.frames import RigidTransform, TransformSource
 from motionte_ros.ros import conversions as conv
 from rclpy.duration import Duration
 from rclpy.time import Time

@@ -20,7 +20,7 @@ camera frames.  A transform source answers "the transform of frame X into
 the fixed frame at stamp t" (`lookup`); `StaticTransform` is the source
 given as parameters (a fixed camera), motionte_ros/ros/tf2_source.py the
 tf2 one.  `UpAxisMonitor` notices input whose up direction is not +Z.
-Rotation maths: motionte_ros/kinematics.py, imported on first use (it
+Rotation maths: motionte_ros/body/kinematics.py, imported on first use (it
 imports scipy, which the node does not load otherwise).
 """
 
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import math
 from typing import Dict, Optional, Sequence
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 
 NS_PER_S = 1_000_000_000
@@ -63,7 +63,7 @@ class RigidTransform:
         if abs(norm - 1.0) > 0.01:
             raise ValueError(f'rotation quaternion (x, y, z, w) must have unit norm, got '
                              f'{norm:.4f}')
-        from motionte_ros import kinematics  # imports scipy: only where a transform is used
+        from motionte_ros.body import kinematics  # imports scipy: only where a transform is used
         rotation = kinematics.quaternion_wxyz_to_matrix(q[[3, 0, 1, 2]] / norm)
         return cls(parent, child, rotation, t)
 
@@ -80,7 +80,7 @@ class RigidTransform:
 
     def apply(self, positions_m: np.ndarray) -> np.ndarray:
         """Map points (..., 3) of the child frame into the parent frame (NaN stays NaN)."""
-        from motionte_ros import kinematics
+        from motionte_ros.body import kinematics
         return kinematics.change_frame(self.rotation, positions_m) + self.translation_m
 
 

@@ -30,7 +30,7 @@ of a teleporting body.
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import resample
 from motionte_ros.data.recording import Recording
 import numpy as np

@@ -37,15 +37,15 @@ import math
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import label_filter
-from motionte_ros import skeleton
-from motionte_ros import trackers
+from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import interpolation_weights
-from motionte_ros.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
-from motionte_ros.label_filter import LabelFilterConfig
 from motionte_ros.models.classifier import FeatureHistory, FIXED_POSE_MEANS, normalise_input
 from motionte_ros.models.classifier import RecentMeanPose
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
+from motionte_ros.online import label_filter
+from motionte_ros.online import trackers
+from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
+from motionte_ros.online.label_filter import LabelFilterConfig
 import numpy as np
 import torch
 

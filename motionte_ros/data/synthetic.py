@@ -13,17 +13,16 @@
 # limitations under the License.
 
 """
-Synthetic motion and a tiny trained checkpoint, for tests of this and other packages.
+Synthetic motion: smooth periodic windows around the rest pose, for training smoke runs and tests.
 
-`make_tiny_checkpoint(path)` trains a small H-TE on synthetic motion in a few
-seconds on one CPU thread; node tests and subprocess tests call it.
+`synthetic_windows(n)` stands in for real windows wherever a config sets
+`synthetic_windows` (the tiny checkpoint of `training.tiny`, the tests).
 """
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 
 SYNTHETIC_FPS = 60.0
@@ -84,37 +83,3 @@ def synthetic_windows(num_windows: int, seed: int = 0, input_frames: int = 100,
     return Windows(inputs=positions[:, :input_frames].copy(),
                    targets=positions[:, input_frames:].copy(),
                    labels=labels.astype(np.int64))
-
-
-def tiny_train_config(output_path, **overrides) -> dict:
-    """Return the config dict of the tiny synthetic training run."""
-    values = {
-        'model': 'h_te',
-        'model_config': {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
-                         'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier',
-                         'residual': True},
-        'recipe': 'modern', 'optimizer': 'adam', 'lr': 3e-3, 'momentum': 0.9,
-        'weight_decay': 0.0, 'synthetic_windows': 256, 'epochs': 3, 'batch_size': 64,
-        'max_val_windows': 64, 'classifier_epochs': 20, 'num_threads': 1, 'seed': 0,
-        'output': str(output_path),
-    }
-    values.update(overrides)
-    return values
-
-
-# The shipped model's window: it observes 10 frames and forecasts 100 (60 Hz).
-SHIPPED_INPUT_FRAMES = 10
-SHIPPED_OUTPUT_FRAMES = 100
-
-
-def make_tiny_checkpoint(path, input_frames: int = 100,
-                         output_frames: int = SHIPPED_OUTPUT_FRAMES) -> Path:
-    """Train a tiny H-TE on synthetic motion (a few seconds) and save it to `path`."""
-    from motionte_ros import train  # imported here: train imports this module's users
-    from motionte_ros.config import from_dict
-    values = tiny_train_config(path)
-    values['model_config'] = dict(values['model_config'], input_frames=int(input_frames),
-                                  output_frames=int(output_frames))
-    config = from_dict(train.TrainConfig, values)
-    train.run(config, progress=False)
-    return Path(path)

@@ -153,7 +153,7 @@ def run(source: Optional[str], duration_s: float, out_dir: Path,
     report_path.unlink(missing_ok=True)
     model = model or paths.shipped_model()
     if model is None:
-        from motionte_ros.models.testing import make_tiny_checkpoint
+        from motionte_ros.training.tiny import make_tiny_checkpoint
         model = out_dir / 'tiny_synthetic.pt'
         print('no shipped model in share/motionte_ros/models: training the tiny synthetic '
               f'test model into {model} (its errors mean nothing)', flush=True)
@@ -233,7 +233,7 @@ def plot_report(report: dict, path: Path, panels: int = 6) -> Path:
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.figure import Figure
-    from motionte_ros import skeleton
+    from motionte_ros.body import skeleton
     import numpy as np
     body, matched = next(iter(report['last_matched'].items()))
     forecast = np.array(matched['forecast_m'])     # (K, J, 3)
@@ -287,7 +287,7 @@ def check_source(source: Optional[str], recording: RecordingOptions) -> Optional
     from), else the one-line error, naming --fps or --asf where one helps.
     A rosbag2 folder or no source (the shipped clip) is left to the replay.
     """
-    from motionte_ros import bag
+    from motionte_ros.tools import bag
     from motionte_ros.data.readers import describe_rate, read_user_recording
     if recording.asf_path and not Path(recording.asf_path).is_file():
         return f'--asf {recording.asf_path} not found'
@@ -302,7 +302,7 @@ def check_source(source: Optional[str], recording: RecordingOptions) -> Optional
 
 
 def main(argv=None) -> int:
-    """Run the demo: `python -m motionte_ros.demo [RECORDING_OR_BAG] [--duration-s 10]`."""
+    """Run the demo: `python -m motionte_ros.tools.demo [RECORDING_OR_BAG] [--duration-s 10]`."""
     from motionte_ros.data.readers import add_recording_options, recording_options
     parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n')[1])
     parser.add_argument('source', nargs='?', default=None,

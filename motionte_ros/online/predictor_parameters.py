@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import math
 from typing import Dict, Optional, Tuple
 
-from motionte_ros import trackers
+from motionte_ros.online import trackers
 
 INPUT_TYPES = ('skeleton', 'kinect_markers', 'pose_array')
 QOS_CHOICES = ('sensor_data', 'reliable', 'best_effort')

@@ -31,7 +31,8 @@ loop wrap), reset the body: its pending forecasts are dropped and counted.
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import metrics, skeleton
+from motionte_ros import metrics
+from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import interpolate_at
 import numpy as np
 

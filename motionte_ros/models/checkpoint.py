@@ -28,12 +28,12 @@ import json
 from pathlib import Path
 import pickle
 import re
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Sequence, Tuple
 import xml.etree.ElementTree as ElementTree
 
-from motionte_ros import paths, skeleton
+from motionte_ros import paths
+from motionte_ros.body import skeleton
 from motionte_ros.config import from_dict, to_dict
-from motionte_ros.data.labels import CLASS_NAMES
 from motionte_ros.models import registry
 from motionte_ros.models.classifier import ActionClassifier, ClassifierConfig
 import torch
@@ -105,9 +105,18 @@ def plain(value):
 def save(path, model: nn.Module, fps: float, classifier: Optional[ActionClassifier] = None,
          train_config: Optional[Dict[str, Any]] = None, metrics: Optional[Dict] = None,
          data_fingerprint: str = '', data_summary: Optional[Dict] = None,
-         extra: Optional[Dict[str, Any]] = None) -> Path:
-    """Write a self-describing checkpoint of `model` (and classifier) to `path`."""
+         extra: Optional[Dict[str, Any]] = None, class_names: Sequence[str] = ()) -> Path:
+    """
+    Write a self-describing checkpoint of `model` (and classifier) to `path`.
+
+    `class_names` are the classifier's classes when its config names none (the
+    checkpoint holds its own names; the caller passes the data's).
+    """
     path = Path(path)
+    names = list((classifier.config.class_names if classifier else ()) or class_names)
+    if classifier is not None and len(names) != classifier.config.num_classes:
+        raise ValueError(f'{path}: the classifier has {classifier.config.num_classes} classes '
+                         f'but {len(names)} class names were given (pass class_names)')
     name = registry.name_of(model)
     blob = {
         'format': FORMAT,
@@ -120,8 +129,7 @@ def save(path, model: nn.Module, fps: float, classifier: Optional[ActionClassifi
         'input_frames': int(model.input_frames),
         'output_frames': int(model.output_frames),
         'normalisation': dict(NORMALISATION),
-        'class_names': list(classifier.config.class_names or CLASS_NAMES) if classifier
-        else list(CLASS_NAMES),
+        'class_names': names,
         'classifier_config': plain(to_dict(classifier.config)) if classifier else None,
         'classifier_state': ({k: v.detach().cpu().clone()
                               for k, v in classifier.state_dict().items()}
@@ -179,7 +187,7 @@ def _refused_objects(torch_message: str) -> str:
     what = f' ({found.group(1)})' if found else ''
     return (f'not a plain-data checkpoint: it holds pickled Python objects{what}, which '
             'this package never loads (files are data, not code); make the checkpoint with '
-            'motionte_ros.checkpoint.save (motionte train)')
+            'motionte_ros.models.checkpoint.save (motionte train)')
 
 
 def load(path) -> LoadedCheckpoint:

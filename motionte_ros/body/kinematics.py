@@ -21,7 +21,7 @@ The one implementation of forward kinematics in the package.  Rotations are
 
 from typing import Sequence, Tuple
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 from scipy.spatial.transform import Rotation
 

@@ -30,8 +30,8 @@ from motionte_ros.cli import report_user_error, user_errors
 from motionte_ros.data.readers import add_recording_options, describe_rate
 from motionte_ros.data.readers import read_user_recording, recording_options
 from motionte_ros.data.recording import Recording
-from motionte_ros.replay import NS_PER_S, ReplaySchedule, ReplaySettings, SkeletonSample
-from motionte_ros.replay import source_from_recording
+from motionte_ros.tools.replay import NS_PER_S, ReplaySchedule, ReplaySettings, SkeletonSample
+from motionte_ros.tools.replay import source_from_recording
 import numpy as np
 
 SKELETON_TYPE = 'motionte_ros/msg/Skeleton'

@@ -30,7 +30,7 @@ trained on CMU sees a slightly different body, which costs accuracy.
 from dataclasses import dataclass
 from typing import Dict, Sequence, Tuple, Union
 
-from motionte_ros import skeleton
+from motionte_ros.body import skeleton
 import numpy as np
 
 # Joint order of each tracker, as its SDK enumerates them.

@@ -35,12 +35,14 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
-from motionte_ros import checkpoint, cpu, metrics, skeleton
+from motionte_ros import cpu, metrics
+from motionte_ros.body import skeleton
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES
+from motionte_ros.data.synthetic import SYNTHETIC_FPS, synthetic_windows
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
 from motionte_ros.models.classifier import ActionClassifier, fit_classifier
-from motionte_ros.models.testing import SYNTHETIC_FPS, synthetic_windows
 import numpy as np
 import torch
 import torch.distributed as dist
@@ -470,7 +472,7 @@ def _save(output, model, fps, config, info, history, best_val, classifier, extra
     checkpoint.save(output, model, fps=fps, classifier=classifier,
                     train_config=to_dict(config), metrics=m,
                     data_fingerprint=info['fingerprint'], data_summary=info['summary'],
-                    extra={'history': history})
+                    extra={'history': history}, class_names=CLASS_NAMES)
 
 
 def main(argv=None) -> int:

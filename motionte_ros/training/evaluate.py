@@ -38,9 +38,10 @@ from pathlib import Path
 import sys
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from motionte_ros import checkpoint, cpu, metrics
+from motionte_ros import cpu, metrics
 from motionte_ros.config import from_dict, load_yaml, to_dict, write_json
 from motionte_ros.data.labels import CLASS_NAMES, OTHER
+from motionte_ros.models import checkpoint
 from motionte_ros.models import registry
 import numpy as np
 import torch
@@ -331,7 +332,7 @@ def main(argv=None) -> int:
     if args.json:
         write_json(args.json, results)
     if args.png:
-        from motionte_ros import plots
+        from motionte_ros.training import plots
         plots.plot_error_vs_horizon({n: r['average'] for n, r in results['models'].items()},
                                     args.png)
     return 0
