@@ -6,8 +6,9 @@
     model_path: ''                # '' = the shipped model (share/motionte_ros/models/*.pt)
     input_topic: skeletons
     input_type: skeleton          # skeleton | kinect_markers | pose_array
-    joint_mapping: standard       # standard | azure_kinect | zed_body_34 | zed_body_38 |
-                                  # mediapipe_33 | 24 comma-separated names (a+b, '' missing)
+    joint_mapping: standard       # standard | azure_kinect | kinect_v2 | zed_body_34 |
+                                  # zed_body_38 | mediapipe_33 | 24 comma-separated names
+                                  # (a+b, '' missing)
     pose_array_joint_order: ''    # PoseArray only: preset or comma-separated names
     pose_array_body_id: '0'       # PoseArray only: the body_id of its poses
     predict_rate_hz: 60.0         # forecasts per second per body at most

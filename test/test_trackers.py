@@ -21,11 +21,12 @@ import pytest
 
 # Standard joints each tracker lacks (treated as missing).
 LACKING = {
-    'standard': set(), 'azure_kinect': set(), 'zed_body_34': set(), 'zed_body_38': set(),
+    'standard': set(), 'azure_kinect': set(), 'kinect_v2': set(), 'zed_body_34': set(),
+    'zed_body_38': set(),
     'mediapipe_33': {'spine1', 'spine2', 'spine3', 'left_collar', 'right_collar'},
 }
-SIZES = {'standard': 24, 'azure_kinect': 32, 'zed_body_34': 34, 'zed_body_38': 38,
-         'mediapipe_33': 33}
+SIZES = {'standard': 24, 'azure_kinect': 32, 'kinect_v2': 25, 'zed_body_34': 34,
+         'zed_body_38': 38, 'mediapipe_33': 33}
 
 
 @pytest.mark.parametrize('preset', trackers.PRESETS)
@@ -92,3 +93,32 @@ def test_explicit_mappings():
         trackers.mapping_for([''] * 24)
     with pytest.raises(ValueError, match='unknown tracker preset'):
         trackers.mapping_for('kinect_v1')
+
+
+def test_kinect_v2_mapping_places_the_spine_and_collars_between_kinect_joints():
+    names = trackers.TRACKER_JOINT_NAMES['kinect_v2']
+    assert names[0] == 'SpineBase' and names[20] == 'SpineShoulder' and names[24] == 'ThumbRight'
+    compiled = trackers.compile_mapping(trackers.mapping_for('kinect_v2'), names)
+    positions = np.random.default_rng(1).normal(size=(25, 3))
+    mapped, valid = compiled.apply(positions, np.ones(25, dtype=bool))
+    k = {n: positions[i] for i, n in enumerate(names)}
+    s = skeleton.JOINT_INDEX
+    np.testing.assert_allclose(mapped[s['pelvis']], k['SpineBase'])
+    np.testing.assert_allclose(mapped[s['spine1']], (k['SpineBase'] + k['SpineMid']) / 2)
+    np.testing.assert_allclose(mapped[s['spine2']], k['SpineMid'])
+    np.testing.assert_allclose(mapped[s['spine3']], (k['SpineMid'] + k['SpineShoulder']) / 2)
+    np.testing.assert_allclose(mapped[s['neck']], k['SpineShoulder'])
+    np.testing.assert_allclose(mapped[s['head']], k['Head'])
+    np.testing.assert_allclose(mapped[s['left_collar']],
+                               (k['SpineShoulder'] + k['ShoulderLeft']) / 2)
+    np.testing.assert_allclose(mapped[s['right_hand']], k['HandRight'])
+    np.testing.assert_allclose(mapped[s['left_foot']], k['FootLeft'])
+    assert valid.all()
+    # Hand tips and thumbs feed nothing; an untracked ShoulderLeft takes the collar too.
+    unused = [names.index(n) for n in ('HandTipLeft', 'ThumbLeft', 'HandTipRight',
+                                       'ThumbRight', 'Neck')]
+    assert not compiled.uses[:, unused].any()
+    tracked = np.ones(25, dtype=bool)
+    tracked[names.index('ShoulderLeft')] = False
+    _, valid = compiled.apply(positions, tracked)
+    assert set(np.flatnonzero(~valid)) == {s['left_collar'], s['left_shoulder']}

@@ -43,6 +43,13 @@ TRACKER_JOINT_NAMES: Dict[str, Tuple[str, ...]] = {
         'HANDTIP_RIGHT', 'THUMB_RIGHT', 'HIP_LEFT', 'KNEE_LEFT', 'ANKLE_LEFT', 'FOOT_LEFT',
         'HIP_RIGHT', 'KNEE_RIGHT', 'ANKLE_RIGHT', 'FOOT_RIGHT', 'HEAD', 'NOSE', 'EYE_LEFT',
         'EAR_LEFT', 'EYE_RIGHT', 'EAR_RIGHT'),
+    # Kinect for Windows SDK 2.0, JointType (25 joints).
+    'kinect_v2': (
+        'SpineBase', 'SpineMid', 'Neck', 'Head', 'ShoulderLeft', 'ElbowLeft', 'WristLeft',
+        'HandLeft', 'ShoulderRight', 'ElbowRight', 'WristRight', 'HandRight', 'HipLeft',
+        'KneeLeft', 'AnkleLeft', 'FootLeft', 'HipRight', 'KneeRight', 'AnkleRight',
+        'FootRight', 'SpineShoulder', 'HandTipLeft', 'ThumbLeft', 'HandTipRight',
+        'ThumbRight'),
     # Stereolabs ZED SDK, BODY_34_PARTS.
     'zed_body_34': (
         'PELVIS', 'NAVAL_SPINE', 'CHEST_SPINE', 'NECK', 'LEFT_CLAVICLE', 'LEFT_SHOULDER',
@@ -86,6 +93,25 @@ _SOURCES: Dict[str, Dict[str, str]] = {
         'right_elbow': 'ELBOW_RIGHT', 'left_wrist': 'WRIST_LEFT', 'right_wrist': 'WRIST_RIGHT',
         'left_hand': 'HAND_LEFT', 'right_hand': 'HAND_RIGHT',
     },
+    # Kinect v2 has three spine points and no clavicles.  SpineBase (between the
+    # hips) is the pelvis; the standard spine's three joints sit at about 1/4,
+    # 1/2 and 3/4 of pelvis-to-neck, so they are SpineBase+SpineMid, SpineMid and
+    # SpineMid+SpineShoulder; SpineShoulder (the base of the neck, between the
+    # shoulders, like the Azure NECK) is the neck; a collar is the midpoint of
+    # SpineShoulder and its shoulder (the standard collar is mid-clavicle).
+    # Hand tips and thumbs are not used.
+    'kinect_v2': {
+        'pelvis': 'SpineBase', 'left_hip': 'HipLeft', 'right_hip': 'HipRight',
+        'spine1': 'SpineBase+SpineMid', 'left_knee': 'KneeLeft', 'right_knee': 'KneeRight',
+        'spine2': 'SpineMid', 'left_ankle': 'AnkleLeft', 'right_ankle': 'AnkleRight',
+        'spine3': 'SpineMid+SpineShoulder', 'left_foot': 'FootLeft',
+        'right_foot': 'FootRight', 'neck': 'SpineShoulder',
+        'left_collar': 'SpineShoulder+ShoulderLeft',
+        'right_collar': 'SpineShoulder+ShoulderRight', 'head': 'Head',
+        'left_shoulder': 'ShoulderLeft', 'right_shoulder': 'ShoulderRight',
+        'left_elbow': 'ElbowLeft', 'right_elbow': 'ElbowRight', 'left_wrist': 'WristLeft',
+        'right_wrist': 'WristRight', 'left_hand': 'HandLeft', 'right_hand': 'HandRight',
+    },
     'zed_body_34': {
         'pelvis': 'PELVIS', 'left_hip': 'LEFT_HIP', 'right_hip': 'RIGHT_HIP',
         'spine1': 'NAVAL_SPINE', 'left_knee': 'LEFT_KNEE', 'right_knee': 'RIGHT_KNEE',
@@ -125,8 +151,8 @@ _SOURCES: Dict[str, Dict[str, str]] = {
     },
     'standard': {name: name for name in skeleton.JOINT_NAMES},
 }
-PRESETS: Tuple[str, ...] = ('standard', 'azure_kinect', 'zed_body_34', 'zed_body_38',
-                            'mediapipe_33')
+PRESETS: Tuple[str, ...] = ('standard', 'azure_kinect', 'kinect_v2', 'zed_body_34',
+                            'zed_body_38', 'mediapipe_33')
 
 
 class MappingError(ValueError):
