@@ -225,3 +225,41 @@ def test_the_replay_node_does_not_import_torch():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == '[]', out.stdout[:300]
+
+
+KINECT_CSV = REPO / 'test' / 'fixtures' / 'kinect_v2' / 'Ges06_chickenwing_lines11-70.csv'
+
+
+def test_a_kinect_csv_replays_into_the_predictor_with_its_gaps_and_confidences(
+        tmp_path, tiny_checkpoint):
+    with ros_context() as context, node_process(_node_args(
+            'predictor_node', ('model_path', tiny_checkpoint), ('input_topic', 'skeletons')),
+            tmp_path / 'predictor.log') as predictor, node_process(_node_args(
+            'replay_node', ('files', f'[{KINECT_CSV}]'), ('wait_for_subscribers', 2),
+            ('loop', 'false')), tmp_path / 'replay.log') as replay:
+        probe = _Probe(context)
+        forecasts = []
+        probe.node.create_subscription(MotionForecast, 'motion_predictor/forecast',
+                                       lambda m: forecasts.append(conv.forecast_from_msg(m)),
+                                       RELIABLE)
+        # 60 CSV lines at 30 Hz, one of them 66 ms after the one before (a gap frame).
+        assert spin_until(probe.executor, lambda: len(probe.received) >= 60, 60.0), \
+            (tmp_path / 'replay.log').read_text()[-2000:]
+        assert spin_until(probe.executor, lambda: forecasts and forecasts[-1].stamp_ns
+                          == probe.received[-1][1].stamp_ns, 30.0), \
+            (tmp_path / 'predictor.log').read_text()[-2000:]
+        probe.spin_for(0.3)
+        assert _stop(replay) == 0 and _stop(predictor) == 0
+        probe.close()
+    frames = [frame for _, frame in probe.received]
+    assert len(frames) == 60
+    steps_ms = np.diff([f.stamp_ns for f in frames]) / 1e6
+    assert np.sum(steps_ms > 50) == 1 and np.median(steps_ms) == pytest.approx(33.3, abs=0.2)
+    confidence = np.stack([f.confidence for f in frames])
+    assert (confidence == 0.5).any() and (confidence.max(axis=1) > 0).all()
+    assert 'RelativeTime' in (tmp_path / 'replay.log').read_text()
+    # Every played frame was forecast from, on the standard body, in the replay's frame.
+    stamps = {f.stamp_ns for f in frames}
+    assert {f.stamp_ns for f in forecasts} <= stamps and len(forecasts) >= 40
+    assert forecasts[-1].joint_names == skeleton.JOINT_NAMES
+    assert np.isfinite(forecasts[-1].positions_m).all()

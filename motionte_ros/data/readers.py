@@ -19,9 +19,11 @@ One entry point for every motion file format: `read_recording(path, **options)`.
 the demo and the replay node use for a user's file: the frame rate and ASF
 a user can give, and errors that name the option the caller offers for them.
 
-.amc -> asf_amc, .bvh -> bvh; .txt and .json are told apart by content:
-DeepMimic clips are JSON (first character '{'), Human3.6M exp-map files
-have 99 comma-separated values a line, the CMU exp-map benchmark 117.
+.amc -> asf_amc, .bvh -> bvh, .skeleton -> kinect_v2 (NTU RGB+D); .txt,
+.json and .csv are told apart by content: DeepMimic clips are JSON (first
+character '{'), Human3.6M exp-map files have 99 comma-separated values a
+line, the CMU exp-map benchmark 117, a Kinect v2 CSV 101 (RelativeTime and
+25 joints of x, y, z, state).
 Readers of other engineers' formats are imported only when used.
 """
 
@@ -34,6 +36,7 @@ from motionte_ros.data.recording import MissingOptionError, MotionFileError, Rec
 
 H36M_VALUES_PER_FRAME = 99
 CMU_EXPMAP_VALUES_PER_FRAME = 117
+KINECT_CSV_VALUES_PER_FRAME = 101
 
 # format -> (module, function) of its reader.
 READERS = {
@@ -42,6 +45,8 @@ READERS = {
     'h36m': ('motionte_ros.data.h36m', 'read_h36m_expmap'),
     'cmu_expmap': ('motionte_ros.data.cmu_expmap', 'read_cmu_expmap'),
     'deepmimic': ('motionte_ros.data.deepmimic', 'read_deepmimic'),
+    'kinect_csv': ('motionte_ros.data.kinect_v2', 'read_kinect_csv'),
+    'ntu_skeleton': ('motionte_ros.data.kinect_v2', 'read_ntu_skeleton'),
 }
 
 
@@ -53,9 +58,11 @@ def detect_format(path) -> str:
         return 'amc'
     if suffix == '.bvh':
         return 'bvh'
+    if suffix == '.skeleton':
+        return 'ntu_skeleton'
     if suffix not in ('.txt', '.json', '.csv'):
         raise MotionFileError(path, None, f'unknown motion file type {suffix!r}; expected '
-                                          f'.amc, .bvh, .txt or .json')
+                                          f'.amc, .bvh, .skeleton, .txt, .json or .csv')
     try:
         with path.open(errors='replace') as f:
             head = f.read(65536)
@@ -72,9 +79,12 @@ def detect_format(path) -> str:
         return 'h36m'
     if count == CMU_EXPMAP_VALUES_PER_FRAME:
         return 'cmu_expmap'
+    if count == KINECT_CSV_VALUES_PER_FRAME:
+        return 'kinect_csv'
     raise MotionFileError(path, 1, f'{count} comma-separated values; expected '
                                    f'{H36M_VALUES_PER_FRAME} (Human3.6M exp-map), '
-                                   f'{CMU_EXPMAP_VALUES_PER_FRAME} (CMU exp-map) or a '
+                                   f'{CMU_EXPMAP_VALUES_PER_FRAME} (CMU exp-map), '
+                                   f'{KINECT_CSV_VALUES_PER_FRAME} (Kinect v2 CSV) or a '
                                    f'DeepMimic JSON clip')
 
 

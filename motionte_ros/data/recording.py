@@ -15,6 +15,7 @@
 """A recording on the standard body: what every reader returns."""
 
 from dataclasses import dataclass
+from typing import Optional
 
 from motionte_ros.body import skeleton
 import numpy as np
@@ -61,6 +62,11 @@ class Recording:
     source: str              # path of the file it was read from
     description: str = ''    # free text from the source (e.g. the CMU trial description)
     fps_source: str = ''     # where `fps` came from, e.g. 'the CMU index', 'the BVH header'
+    # Per-joint confidence (F, 24) float32 in [0, 1] from a tracker, or None (every joint
+    # observed, as in motion capture).  0 is a joint the tracker did not see in that
+    # frame: its position is filled in (interpolated in time) so it stays finite, and
+    # the replay publishes the 0 so the predictor treats it as missing.
+    confidence: Optional[np.ndarray] = None
 
     def __post_init__(self):
         """Check the shape and values once, where the recording is made."""
@@ -72,6 +78,10 @@ class Recording:
             raise ValueError(f'{self.source}: positions contain NaN or infinity')
         if not self.fps > 0:
             raise ValueError(f'{self.source}: frame rate must be positive, got {self.fps}')
+        c = self.confidence
+        if c is not None and not (c.shape == p.shape[:2] and np.all((c >= 0) & (c <= 1))):
+            raise ValueError(f'{self.source}: expected ({p.shape[0]}, {skeleton.NUM_JOINTS}) '
+                             f'confidences in [0, 1], got shape {c.shape}')
 
     @property
     def num_frames(self) -> int:

@@ -103,19 +103,39 @@ class ReplaySource:
 def source_from_recording(recording: Recording, body_id: str, frame_id: str,
                           offset_m: Sequence[float] = (0.0, 0.0, 0.0),
                           publish_fps: float = 0.0) -> ReplaySource:
-    """Make a source from a recording, moved by `offset_m` (3,), resampled if publish_fps > 0."""
+    """
+    Make a source from a recording, moved by `offset_m` (3,), resampled if publish_fps > 0.
+
+    A tracker recording's per-joint confidence travels with its frames (the
+    nearest recorded frame's, when resampled); a frame whose joints are all
+    missing (a gap: the tracker lost the body) is not played, so the stream
+    has a hole in time there as a live tracker's would.
+    """
     fps = float(publish_fps) if publish_fps > 0 else recording.fps
     positions = recording.positions_m
+    confidence = recording.confidence
     if fps != recording.fps:
         positions = resample(positions, recording.fps, fps)
+        if confidence is not None:
+            nearest = np.round(np.arange(positions.shape[0]) * recording.fps / fps)
+            confidence = confidence[np.minimum(nearest.astype(int), len(confidence) - 1)]
     offset = np.asarray(offset_m, dtype=np.float64)
     if not (offset.shape == (3,)):
         raise ValueError(f'offset_m must be (x, y, z), got {offset.shape}')
     num_frames = positions.shape[0]
     times = np.round(np.arange(num_frames) * (NS_PER_S / fps)).astype(np.int64)
+    period_ns = int(round(num_frames * NS_PER_S / fps))
+    if confidence is not None:
+        played = np.flatnonzero((confidence > 0).any(axis=1))
+        if played.size == 0:
+            raise ValueError(f'{recording.source}: every joint of every frame is missing')
+        times, positions, confidence = times[played], positions[played], confidence[played]
+        period_ns -= int(times[0])
+        times = times - times[0]
+        confidence = confidence.astype(np.float32)
     return ReplaySource(body_id=body_id, frame_id=frame_id, joint_names=skeleton.JOINT_NAMES,
                         times_ns=times, positions_m=positions + offset,
-                        period_ns=int(round(num_frames * NS_PER_S / fps)))
+                        period_ns=period_ns, confidence=confidence)
 
 
 def sources_from_samples(samples: Sequence[SkeletonSample],
