@@ -259,3 +259,58 @@ def test_readers_dispatch_by_extension_and_content(tmp_path):
     assert detect_format(deepmimic) == 'deepmimic'
     assert detect_format(h36m) == 'h36m'
     assert detect_format(cmu) == 'cmu_expmap'
+
+
+DAZ_FIXTURE = FIXTURES / 'bvh_daz' / '60' / '60_01.bvh'
+
+
+def test_a_daz_layout_bvh_is_placed_on_the_standard_body_by_joint_names():
+    motion = bvh.read_bvh_motion(DAZ_FIXTURE)
+    placed = bvh.placement(motion.skeleton)
+    assert placed.layout == 'daz' and len(motion.skeleton.names) == 43
+    assert {'leftEye', 'rightEye', 'lThumb1', 'rPinky2', 'lButtock'} <= set(placed.unplaced)
+    assert not set(placed.unplaced) & {'hip', 'lThigh', 'rShin', 'lForeArm', 'rCollar'}
+    recording = read_recording(DAZ_FIXTURE)
+    assert recording.fps == 60.0 and recording.subject == '60' and recording.num_frames == 20
+    assert recording.action == 'dancing' and 'leftEye' in recording.notes
+    p = recording.positions_m
+    np.testing.assert_allclose(skeleton.bone_lengths_of(p), np.broadcast_to(
+        skeleton.BONE_LENGTHS_M, p.shape[:2]), atol=1e-9)
+    # Each limb bone points where the DAZ bone points (own FK, y up -> Z up).
+    own = bvh.forward_kinematics(motion)[0][1:] * bvh.DAZ_UNIT_M
+    own = cmu_body.cmu_points_to_standard(own)
+    names = motion.skeleton.names
+    for std_from, std_to, daz_from, daz_to in (('left_knee', 'left_ankle', 'lShin', 'lFoot'),
+                                               ('right_shoulder', 'right_elbow', 'rShldr',
+                                                'rForeArm'),
+                                               ('left_elbow', 'left_wrist', 'lForeArm',
+                                                'lHand')):
+        ours = p[:, skeleton.JOINT_INDEX[std_to]] - p[:, skeleton.JOINT_INDEX[std_from]]
+        theirs = own[:, names.index(daz_to)] - own[:, names.index(daz_from)]
+        cos = np.sum(ours * theirs, axis=1) / np.linalg.norm(ours, axis=1) / np.linalg.norm(
+            theirs, axis=1)
+        assert cos.min() > 0.9999, (std_from, std_to)
+    # The standard hips' midpoint sits on the DAZ thighs' midpoint; the body is upright.
+    hips = p[:, [skeleton.JOINT_INDEX['left_hip'], skeleton.JOINT_INDEX['right_hip']]]
+    thighs = own[:, [names.index('lThigh'), names.index('rThigh')]]
+    np.testing.assert_allclose(hips.mean(axis=1), thighs.mean(axis=1), atol=1e-9)
+    assert (p[:, skeleton.JOINT_INDEX['head'], 2] - p[:, 0, 2]).min() > 0.4
+
+
+def test_the_cmu_layout_names_the_joints_it_does_not_place():
+    placed = bvh.placement(bvh.read_bvh_motion(FIXTURES / 'bvh' / '07' / '07_03.bvh').skeleton)
+    assert placed.layout == 'cmu'
+    assert set(placed.unplaced) == {'LeftToeBase', 'RightToeBase', 'Head', 'LeftFingerBase',
+                                    'LeftHandIndex1', 'LThumb', 'RightFingerBase',
+                                    'RightHandIndex1', 'RThumb'}
+
+
+def test_a_bvh_whose_joints_cannot_be_placed_gets_one_line_naming_them(tmp_path):
+    text = DAZ_FIXTURE.read_text().replace('JOINT lShin', 'JOINT lKnee')
+    path = tmp_path / 'odd.bvh'
+    path.write_text(text)
+    with pytest.raises(bvh.MotionFileError) as e:
+        read_recording(path, fps=60)
+    message = str(e.value)
+    assert '\n' not in message and "layout 'daz'" in message
+    assert "lacks joints ['lShin']" in message and "cannot place: ['lKnee']" in message

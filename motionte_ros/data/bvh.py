@@ -15,9 +15,18 @@
 """
 BVH files, and the CMU BVH conversions retargeted onto the standard body.
 
+The skeleton is placed on the standard body by its joint names, in one of
+two layouts (`placement`): the converter's `cmu` layout (root `Hips`, 31
+joints, the ASF bones; shared cmu/bvh) and its DAZ-friendly `daz` layout
+(root `hip`, abdomen, chest, collars, shldr/foreArm/hand, thigh/shin/foot,
+plus eyes, fingers and buttocks; centimetres; shared cmu/bvh_daz).  The
+joints a layout has no standard joint for (fingers, eyes, toes) are listed
+in the recording's description; a skeleton that lacks a layout's joints
+gets a one-line error naming them.
+
 The channel order comes from the file (CMU: root Xposition Yposition
 Zposition Zrotation Yrotation Xrotation, joints Zrotation Yrotation
-Xrotation, i.e. R = Rz @ Ry @ Rx).  CMU conversion traps handled here: the
+Xrotation, i.e. R = Rz @ Ry @ Rx; DAZ joints Zrotation Xrotation Yrotation).  CMU conversion traps handled here: the
 first frame is a T-pose added by the converter (dropped by default), the
 header's Frame Time is always 1/120 s (the true rate comes from an argument
 or the CMU index; the header only for a file the index does not know), and
@@ -30,6 +39,7 @@ from pathlib import Path
 from typing import Dict, Optional, Tuple
 
 from motionte_ros.body import kinematics
+from motionte_ros.body import skeleton as standard
 from motionte_ros.data import cmu_body
 from motionte_ros.data import cmu_index
 from motionte_ros.data import labels
@@ -265,15 +275,124 @@ def forward_kinematics(motion: BvhMotion) -> Tuple[np.ndarray, np.ndarray]:
                                          root_positions)
 
 
+# The DAZ layout: standard joint -> (the BVH joint whose rotation turns the
+# standard bone that ends there, the BVH joint the bone points to in the rest
+# pose, or '' to keep the standard bone's own rest direction).  Trunk bones keep
+# the standard body's shape, turned by the hip, abdomen, chest and neck; limb
+# bones point where the DAZ bones point.  A collar sits mid-clavicle, so collar
+# and shoulder both follow the clavicle (collar -> shldr), as for CMU.
+DAZ_PLACEMENT: Dict[str, Tuple[str, str]] = {
+    'spine1': ('hip', ''), 'spine2': ('abdomen', ''), 'spine3': ('chest', ''),
+    'neck': ('chest', ''), 'head': ('neck', ''),
+}
+for _std_side, _daz_side in (('left', 'l'), ('right', 'r')):
+    DAZ_PLACEMENT.update({
+        f'{_std_side}_hip': ('hip', ''),
+        f'{_std_side}_knee': (f'{_daz_side}Thigh', f'{_daz_side}Shin'),
+        f'{_std_side}_ankle': (f'{_daz_side}Shin', f'{_daz_side}Foot'),
+        f'{_std_side}_foot': (f'{_daz_side}Foot', '<end>'),
+        f'{_std_side}_collar': (f'{_daz_side}Collar', f'{_daz_side}Shldr'),
+        f'{_std_side}_shoulder': (f'{_daz_side}Collar', f'{_daz_side}Shldr'),
+        f'{_std_side}_elbow': (f'{_daz_side}Shldr', f'{_daz_side}ForeArm'),
+        f'{_std_side}_wrist': (f'{_daz_side}ForeArm', f'{_daz_side}Hand'),
+        f'{_std_side}_hand': (f'{_daz_side}Hand', f'{_daz_side}Mid1'),
+    })
+assert set(DAZ_PLACEMENT) == set(standard.JOINT_NAMES[1:])
+# The DAZ root sits between the thighs, the standard pelvis above its hips: the
+# pelvis goes where the standard hips' midpoint lands on the thighs' midpoint.
+DAZ_HIP_JOINTS = ('lThigh', 'rThigh')
+DAZ_UNIT_M = 0.01   # DAZ-layout BVH lengths are centimetres
+
+# Layout -> the joint names it needs.
+LAYOUT_JOINTS: Dict[str, Tuple[str, ...]] = {
+    'cmu': tuple(cmu_body.BVH_JOINT_TO_ASF_BONE),
+    'daz': tuple(dict.fromkeys(
+        ['hip'] + [n for pair in DAZ_PLACEMENT.values() for n in pair
+                   if n and n != '<end>'])),
+}
+# Joints a layout knows but places nothing from (they may be absent).
+LAYOUT_EXTRA_JOINTS: Dict[str, Tuple[str, ...]] = {
+    'cmu': (),
+    'daz': ('head', 'leftEye', 'rightEye', 'lButtock', 'rButtock') + tuple(
+        f'{side}{finger}{k}' for side in 'lr'
+        for finger in ('Thumb', 'Index', 'Mid', 'Ring', 'Pinky') for k in (1, 2)
+        if (finger, k) != ('Mid', 1)),
+}
+# Joints of the cmu layout whose ASF bones no standard joint uses.
+_CMU_USED = {'Hips'} | {n for n, bone in cmu_body.BVH_JOINT_TO_ASF_BONE.items()
+                        if bone in cmu_body.STANDARD_JOINT_TO_ASF_BONE.values()}
+
+
+@dataclass(frozen=True)
+class Placement:
+    """How a BVH skeleton is placed on the standard body, found from its joint names."""
+
+    layout: str                   # a key of LAYOUT_JOINTS
+    unplaced: Tuple[str, ...]     # the file's joints no standard joint is placed from
+
+
+def placement(skeleton: BvhSkeleton) -> Placement:
+    """Find the layout of a skeleton by its joint names; raise MotionFileError naming gaps."""
+    names = set(skeleton.names)
+    missing = {layout: [n for n in needed if n not in names]
+               for layout, needed in LAYOUT_JOINTS.items()}
+    layout = min(missing, key=lambda k: (len(missing[k]) / len(LAYOUT_JOINTS[k]), k))
+    if missing[layout]:
+        unknown = sorted(names - set(LAYOUT_JOINTS[layout] + LAYOUT_EXTRA_JOINTS[layout]))
+        raise MotionFileError(skeleton.source, None, (
+            f'cannot place the skeleton on the standard body: closest layout {layout!r} '
+            f'(root {LAYOUT_JOINTS[layout][0]!r}) lacks joints {missing[layout]}'
+            + (f'; unknown joints it cannot place: {unknown}' if unknown else '')))
+    if layout == 'cmu':
+        extra = [n for n in skeleton.names if n not in cmu_body.BVH_JOINT_TO_ASF_BONE]
+        if extra:
+            raise MotionFileError(skeleton.source, None, f'not a CMU BVH: unknown joints '
+                                                         f'{extra}')
+        unplaced = tuple(n for n in skeleton.names if n not in _CMU_USED)
+    else:
+        used = set(LAYOUT_JOINTS['daz'])
+        unplaced = tuple(n for n in skeleton.names if n not in used)
+    return Placement(layout, unplaced)
+
+
 def _check_cmu(skeleton: BvhSkeleton):
-    unknown = [n for n in skeleton.names if n not in cmu_body.BVH_JOINT_TO_ASF_BONE]
-    if unknown:
-        raise MotionFileError(skeleton.source, None, f'not a CMU BVH: unknown joints '
-                                                     f'{unknown}')
-    missing = sorted(set(cmu_body.BVH_JOINT_TO_ASF_BONE) - set(skeleton.names))
-    if missing:
-        raise MotionFileError(skeleton.source, None, f'not a CMU BVH: missing joints '
-                                                     f'{missing}')
+    if placement(skeleton).layout != 'cmu':
+        raise MotionFileError(skeleton.source, None, 'not a CMU BVH: root joint '
+                                                     f'{skeleton.names[0]!r}, expected Hips')
+
+
+def _daz_retargeted(motion: BvhMotion, unit_m: float) -> np.ndarray:
+    """Place the standard body on a DAZ-layout BVH, (F, 24, 3) metres, standard frame."""
+    skeleton = motion.skeleton
+    index = {n: j for j, n in enumerate(skeleton.names)}
+    root_positions, local = local_rotations(motion)
+    global_rotations = kinematics.local_to_global(skeleton.parents, local)   # (F, J, 3, 3)
+    rest = np.zeros((len(skeleton.names), 3))                               # rest positions
+    for j, parent in enumerate(skeleton.parents):
+        rest[j] = (rest[parent] if parent >= 0 else 0.0) + skeleton.offsets[j]
+    q = cmu_body.Q_CMU_TO_STANDARD   # DAZ axes are the CMU ones: x left, y up, z forward
+    num_frames = motion.values.shape[0]
+    segments = np.tile(np.eye(3), (num_frames, standard.NUM_JOINTS, 1, 1))
+    directions = np.array(standard.REST_OFFSETS_M)
+    for j, name in enumerate(standard.JOINT_NAMES[1:], start=1):
+        driver, target = DAZ_PLACEMENT[name]
+        segments[:, j] = kinematics.conjugate_rotations(q, global_rotations[:, index[driver]])
+        if target == '<end>':
+            end = skeleton.end_sites.get(index[driver])
+            if end is None:
+                raise MotionFileError(skeleton.source, None, f'joint {driver} needs an End '
+                                                             f'Site (the toes)')
+            directions[j] = q @ end
+        elif target:
+            directions[j] = q @ (rest[index[target]] - rest[index[driver]])
+    positions_m = kinematics.forward_kinematics(skeleton.parents, skeleton.offsets * unit_m,
+                                                local, root_positions * unit_m)[0]
+    hips_m = kinematics.change_frame(q, positions_m[:, [index[n] for n in DAZ_HIP_JOINTS]]
+                                     .mean(axis=1))                               # (F, 3)
+    standard_hips = standard.REST_OFFSETS_M[[standard.JOINT_INDEX['left_hip'],
+                                             standard.JOINT_INDEX['right_hip']]].mean(axis=0)
+    pelvis_m = hips_m - segments[:, standard.JOINT_INDEX['left_hip']] @ standard_hips
+    return kinematics.retarget_to_standard(segments, pelvis_m, directions)
 
 
 def own_skeleton_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_M
@@ -302,10 +421,16 @@ def own_skeleton_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_
     return cmu_body.cmu_points_to_standard(points * unit_m)
 
 
-def retargeted_positions(motion: BvhMotion, unit_m: float = cmu_body.CMU_UNIT_M) -> np.ndarray:
-    """Retarget CMU BVH frames onto the standard body, (F, 24, 3) metres, standard frame."""
+def retargeted_positions(motion: BvhMotion, unit_m: Optional[float] = None) -> np.ndarray:
+    """
+    Retarget BVH frames of either layout onto the standard body, (F, 24, 3) metres.
+
+    `unit_m`: metres per file unit; None takes the layout's (CMU ASF units, DAZ cm).
+    """
     skeleton = motion.skeleton
-    _check_cmu(skeleton)
+    if placement(skeleton).layout == 'daz':
+        return _daz_retargeted(motion, DAZ_UNIT_M if unit_m is None else unit_m)
+    unit_m = cmu_body.CMU_UNIT_M if unit_m is None else unit_m
     root_positions, local = local_rotations(motion)
     global_rotations = kinematics.local_to_global(skeleton.parents, local)
     bones = {cmu_body.BVH_JOINT_TO_ASF_BONE[n]: global_rotations[:, j]
@@ -319,9 +444,9 @@ PLAUSIBLE_HEADER_FPS = (5.0, 1000.0)
 
 
 def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = None,
-             drop_first_frame: bool = True, unit_m: float = cmu_body.CMU_UNIT_M) -> Recording:
+             drop_first_frame: bool = True, unit_m: Optional[float] = None) -> Recording:
     """
-    Read a CMU BVH conversion retargeted onto the standard body.
+    Read a CMU BVH conversion (cmu or daz layout) retargeted onto the standard body.
 
     `fps` defaults to the CMU index; for a file the index does not know, to
     the header's Frame Time when its rate is within PLAUSIBLE_HEADER_FPS
@@ -332,6 +457,7 @@ def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = Non
     """
     path = Path(path)
     motion = read_bvh_motion(path)
+    placed = placement(motion.skeleton)
     index_fps, index_description = cmu_index.trial_info(path)
     if fps is not None:
         fps_source = 'given'
@@ -360,4 +486,6 @@ def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = Non
     return Recording(name=name, positions_m=retargeted_positions(motion, unit_m),
                      fps=float(fps), subject=subject,
                      action=labels.action_from_cmu_description(description),
-                     source=str(path), description=description, fps_source=fps_source)
+                     source=str(path), description=description, fps_source=fps_source,
+                     notes=f'BVH {placed.layout} layout; joints not placed: '
+                               f'{", ".join(placed.unplaced) or "none"}')

@@ -60,10 +60,9 @@ class CmuTrial:
 
 
 def _fps_of(text: str) -> Optional[float]:
-    try:
-        return float(text)
-    except ValueError:
-        return None
+    """Parse the fps column: a number, possibly followed by where it came from."""
+    match = re.match(r'\s*(\d+(?:\.\d*)?)(?:\s|$)', text or '')
+    return float(match.group(1)) if match else None
 
 
 def load_index_rows(index_path) -> Dict[str, Dict[str, str]]:

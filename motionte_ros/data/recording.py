@@ -62,6 +62,7 @@ class Recording:
     source: str              # path of the file it was read from
     description: str = ''    # free text from the source (e.g. the CMU trial description)
     fps_source: str = ''     # where `fps` came from, e.g. 'the CMU index', 'the BVH header'
+    notes: str = ''          # what the reader left out, e.g. the BVH joints it did not place
     # Per-joint confidence (F, 24) float32 in [0, 1] from a tracker, or None (every joint
     # observed, as in motion capture).  0 is a joint the tracker did not see in that
     # frame: its position is filled in (interpolated in time) so it stays finite, and
