@@ -280,3 +280,63 @@ def test_default_splits_on_the_shared_data(tmp_path):
     train = ds.windows('train')
     assert train.inputs.shape[1:] == (100, 24, 3) and train.targets.shape[1:] == (100, 24, 3)
     assert len(train) > 1000
+
+
+def _add_index_row(root, file, subject, trial, description, fmt, fps, notes):
+    index = root / 'cmu' / 'INDEX.tsv'
+    header = index.read_text().splitlines()[0].split('\t')
+    row = {'file': file, 'subject': subject, 'trial': trial, 'frames': '39',
+           'description': description, 'format': fmt, 'fps': fps, 'valid': 'True',
+           'notes': notes}
+    with index.open('a') as f:
+        f.write('\t'.join(row.get(c, '') for c in header) + '\n')
+
+
+def test_daz_and_deepmimic_trials_are_read_and_cross_checks_never_are(tmp_path):
+    root = _copied_data(tmp_path)
+    clip = FIXTURES / 'deepmimic' / 'humanoid3d_walk.txt'
+    for subject, trial, notes in (('13', '01', ''),
+                                  ('02', '01', 'CROSS-CHECK ONLY: the same CMU trial is in '
+                                               'shared asfamc/ or bvh/')):
+        path = root / 'cmu' / 'deepmimic' / subject / f'{subject}_{trial}.txt'
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(clip, path)
+        _add_index_row(root, f'deepmimic/{subject}/{subject}_{trial}.txt', subject, trial,
+                       'forward jump', 'deepmimic_json', '30 (keyframe duration 1/30 s)', notes)
+    config = _fixture_config(tmp_path, data_root=str(root), short_trials='keep',
+                             formats=('amc', 'bvh', 'bvh_daz', 'deepmimic'))
+    ds = build_dataset(config)
+    by_name = {r.name: r for r in ds.recordings}
+    assert set(by_name) == {'cmu/07_03', 'cmu/35_17', 'cmu/60_01', 'cmu/13_01'}
+    assert by_name['cmu/60_01'].action == 'dancing' and by_name['cmu/60_01'].num_frames == 20
+    assert by_name['cmu/13_01'].subject == '13' and by_name['cmu/13_01'].action == 'jumping'
+    assert by_name['cmu/13_01'].source.endswith('deepmimic/13/13_01.txt')
+    # The default formats read neither; a format outside INDEX_FORMATS is refused.
+    assert {r.name for r in build_dataset(_fixture_config(
+        tmp_path, data_root=str(root), short_trials='keep')).recordings} == {'cmu/07_03',
+                                                                            'cmu/35_17'}
+    with pytest.raises(ValueError, match='formats must be some of'):
+        _fixture_config(tmp_path, formats=('c3d',))
+
+
+def test_the_new_shared_cmu_folders_are_read_without_their_cross_checks():
+    from motionte_ros.data import cmu_index
+    from motionte_ros.data.dataset import select_sources
+    root = _shared_data_root()
+    entries = cmu_index.load_index(root / 'cmu' / 'INDEX.tsv').values()
+    deepmimic = [e for e in entries if e.file_format == 'deepmimic_json']
+    assert len(deepmimic) == 67 and sum(e.cross_check for e in deepmimic) == 17
+    assert sum(e.cross_check for e in entries) == 17
+    assert len([e for e in entries if e.file_format == 'bvh_daz']) == 35
+    sources, _ = select_sources(DataConfig(data_root=str(root), formats=(
+        'amc', 'bvh', 'bvh_daz', 'deepmimic')))
+    by_format = {}
+    for s in sources:
+        by_format.setdefault(s.fmt, []).append(s)
+    assert len(by_format['bvh_daz']) == 35 and len(by_format['deepmimic']) == 50
+    assert len(by_format['amc']) + len(by_format['bvh']) == 128
+    assert not {(s.subject, s.trial) for s in by_format['deepmimic']} & {
+        (e.subject, e.trial) for e in deepmimic if e.cross_check}
+    assert {s.subject for s in by_format['bvh_daz']} == {'60', '61', '94'}
+    assert {'06', '11', '13', '43', '85', '127', '139', '140'} <= {
+        s.subject for s in by_format['deepmimic']}

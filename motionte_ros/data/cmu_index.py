@@ -29,6 +29,9 @@ import re
 from typing import Dict, Optional, Tuple
 
 INDEX_FILE = 'INDEX.tsv'
+# The notes of a row that repeats a trial of another format to check its retargeting
+# (cmu/deepmimic/ trials also in asfamc/ or bvh/): never read as more motion.
+CROSS_CHECK_NOTE = 'CROSS-CHECK ONLY'
 DESCRIPTIONS_FILE = 'cmu_trial_descriptions.csv'
 _TRIAL_NAME = re.compile(r'^(\d+)_(\d+)')
 
@@ -47,6 +50,11 @@ class CmuIndexEntry:
     asf: str           # ASF to use for an AMC, relative to the index folder, or 'MISSING'
     valid: bool
     notes: str
+
+    @property
+    def cross_check(self) -> bool:
+        """Return True for a copy of a trial kept only to check a retargeting (not motion)."""
+        return CROSS_CHECK_NOTE in self.notes
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,11 @@
 """
 The CMU training data: trials read, resampled, normalised, split and cached.
 
-`build_dataset(DataConfig(...))` reads every CMU AMC and BVH trial listed in
-INDEX.tsv, keeps one copy of each (subject, trial), resamples to `fps`,
+`build_dataset(DataConfig(...))` reads every CMU trial of the configured
+formats listed in INDEX.tsv (AMC and BVH by default; the DAZ-layout BVH of
+cmu/bvh_daz and the DeepMimic retargetings of cmu/deepmimic on request,
+never a row marked CROSS-CHECK ONLY), keeps one copy of each (subject,
+trial), the longest in seconds, resamples to `fps`,
 removes the root and the trial's mean pose, assigns each subject to one
 split and caches the result under `cache_dir`, keyed by a fingerprint of the config,
 the index rows, the labels, the source files' content and this module's
@@ -40,11 +43,14 @@ from motionte_ros.data import labels
 from motionte_ros.data import preprocess
 from motionte_ros.data.asf_amc import read_asf_amc
 from motionte_ros.data.bvh import read_bvh
+from motionte_ros.data.deepmimic import read_deepmimic
 from motionte_ros.data.windows import make_window_set, WindowSet
 import numpy as np
 from tqdm import tqdm
 
 SPLITS = ('train', 'val', 'test')
+# DataConfig.formats entry -> the INDEX.tsv 'format' of its rows.
+INDEX_FORMATS = {'amc': 'amc', 'bvh': 'bvh', 'bvh_daz': 'bvh_daz', 'deepmimic': 'deepmimic_json'}
 SHORT_TRIAL_POLICIES = ('drop', 'shorter_output', 'keep')
 # Bump when the cached arrays would change for the same config and files.
 CACHE_VERSION = 2  # 2: dropped trials record their subject
@@ -63,7 +69,9 @@ class DataConfig:
     output_frames: int = 100
     # Frames between the starts of consecutive windows of one recording.
     stride_frames: int = 10
-    # Source formats, in order of preference when a trial exists in several.
+    # Source formats, in order of preference when a trial exists in several: some of
+    # INDEX_FORMATS.  'bvh_daz' adds the salsa (60, 61) and Indian dance (94) trials,
+    # 'deepmimic' the 50 trials of cmu/deepmimic that are not cross-check copies.
     formats: Tuple[str, ...] = ('amc', 'bvh')
     # Subjects held out (a subject is never in two splits).  Test {02, 05, 09, 131}:
     # walking and 17 dance trials (05), running (09, one 71-frame trial at 60 Hz,
@@ -97,9 +105,10 @@ class DataConfig:
         overlap = set(self.val_subjects) & set(self.test_subjects)
         if overlap:
             raise ValueError(f'subjects {sorted(overlap)} are in both val and test')
-        bad = [f for f in self.formats if f not in ('amc', 'bvh')]
+        bad = [f for f in self.formats if f not in INDEX_FORMATS]
         if bad or not self.formats:
-            raise ValueError(f"formats must be some of ('amc', 'bvh'), got {self.formats}")
+            raise ValueError(f'formats must be some of {tuple(INDEX_FORMATS)}, got '
+                             f'{self.formats}')
         if not (self.fps > 0 and self.input_frames > 0 and self.output_frames > 0
                 and self.stride_frames > 0 and 0 < self.min_output_frames):
             raise ValueError('fps, input_frames, output_frames, stride_frames and '
@@ -171,8 +180,9 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
     """
     List one source file per (subject, trial) from INDEX.tsv, and the copies skipped.
 
-    Of several copies the longest wins (07_12.bvh over the trimmed AMC); on a
-    tie the format listed first in `config.formats`.
+    Of several copies the longest in seconds wins (07_12.bvh over the trimmed
+    AMC); on a tie the format listed first in `config.formats`.  Rows marked
+    CROSS-CHECK ONLY are never sources.
     """
     cmu = resolve_data_root(config) / 'cmu'
     index_path = cmu / cmu_index.INDEX_FILE
@@ -182,19 +192,21 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
                                 f'(motionte evaluate --data DIR) or $MOTIONTE_DATA')
     best: Dict[Tuple[str, str], _Source] = {}
     skipped = []
+    wanted = {INDEX_FORMATS[f]: f for f in config.formats}
     for entry in cmu_index.load_index(index_path).values():
-        if entry.file_format not in config.formats or not entry.valid:
+        if entry.file_format not in wanted or not entry.valid or entry.cross_check:
             continue
-        frames = entry.frames - (1 if entry.file_format == 'bvh' else 0)  # the T-pose
+        fmt = wanted[entry.file_format]
+        frames = entry.frames - (1 if fmt in ('bvh', 'bvh_daz') else 0)  # the T-pose
         asf = None
-        if entry.file_format == 'amc':
+        if fmt == 'amc':
             asf = cmu / (entry.asf if entry.asf and entry.asf != 'MISSING'
                          else config.fallback_asf)
-        source = _Source(cmu / entry.file, entry.file_format, entry.subject, entry.trial, frames,
+        source = _Source(cmu / entry.file, fmt, entry.subject, entry.trial, frames,
                          entry.fps or 120.0, entry.description, asf)
         key = (entry.subject, entry.trial)
         old = best.get(key)
-        rank = (lambda s: (s.source_frames, -config.formats.index(s.fmt)))
+        rank = (lambda s: (s.source_frames / s.fps, -config.formats.index(s.fmt)))
         if old is None or rank(source) > rank(old):
             if old is not None:
                 skipped.append(str(old.file.relative_to(cmu)))
@@ -370,6 +382,8 @@ def _read_source(source: _Source):
         # 07_12_trim.amc ends inside its last frame: use the complete ones.
         return read_asf_amc(source.file, asf_path=source.asf, fps=source.fps,
                             description=source.description, drop_incomplete_last_frame=True)
+    if source.fmt == 'deepmimic':
+        return read_deepmimic(source.file, fps=source.fps)
     return read_bvh(source.file, fps=source.fps, description=source.description)
 
 

@@ -56,6 +56,7 @@ import xml.etree.ElementTree as ElementTree
 
 from motionte_ros.body import kinematics
 from motionte_ros.body import skeleton
+from motionte_ros.data import cmu_index
 from motionte_ros.data import labels
 from motionte_ros.data import preprocess
 from motionte_ros.data.recording import MotionFileError, Recording
@@ -259,6 +260,16 @@ def read_deepmimic(path, urdf_path=None, fps: Optional[float] = None) -> Recordi
         segments, kinematics.change_frame(Q_DEEPMIMIC_TO_STANDARD, root_positions_m),
         directions)
     clip = path.stem.removeprefix('humanoid3d_')
+    entry = cmu_index.lookup(path)
+    if entry is not None and entry.subject:
+        # A CMU trial retargeted onto the humanoid (cmu/deepmimic/SS/SS_TT.txt).
+        return Recording(
+            name=f'cmu/{entry.subject}_{entry.trial}', positions_m=positions_m, fps=fps,
+            subject=entry.subject, action=labels.action_from_cmu_description(entry.description),
+            source=str(path), description=entry.description,
+            notes='DeepMimic humanoid retargeting' + (
+                ' (cross-check copy of a trial in asfamc/ or bvh/)' if entry.cross_check
+                else ''))
     return Recording(
         name=f'deepmimic/{clip}',
         positions_m=positions_m,
