@@ -65,7 +65,9 @@ def test_walk_parses_and_retargets_with_plausible_heights():
     p = rec.positions_m
     np.testing.assert_allclose(skeleton.bone_lengths_of(p),
                                np.tile(skeleton.BONE_LENGTHS_M, (76, 1)), atol=1e-12)
-    assert np.all((0.8 < p[:, 0, 2]) & (p[:, 0, 2] < 0.95))
+    # The humanoid's root (its hip joints' height) is the standard hips' midpoint.
+    hips = p[:, [J['left_hip'], J['right_hip']]].mean(axis=1)
+    assert np.all((0.8 < hips[:, 2]) & (hips[:, 2] < 0.95))
     feet = p[:, [J['left_ankle'], J['right_ankle'], J['left_foot'], J['right_foot']], 2]
     assert np.all(feet < p[:, :1, 2] - 0.6)
     assert np.all(p[:, J['head'], 2] - p[:, 0, 2] > 0.45)
@@ -102,7 +104,11 @@ def test_native_fk_of_a_bent_knee_matches_hand_computation(tmp_path):
     shin = p[J['left_ankle']] - p[J['left_knee']]
     np.testing.assert_allclose(shin, [-skeleton.BONE_LENGTHS_M[J['left_ankle']], 0.0, 0.0],
                                atol=1e-12)
-    np.testing.assert_allclose(p[0], [0.0, 0.0, 1.0])  # y up -> Z up
+    # y up -> Z up; the root is the standard hips' midpoint, the pelvis above it.
+    hips = p[[J['left_hip'], J['right_hip']]].mean(axis=0)
+    np.testing.assert_allclose(hips, [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(p[0] - hips, -skeleton.REST_OFFSETS_M[J['left_hip']] * [1, 0, 1],
+                               atol=1e-12)
     assert p[J['left_hip'], 1] > 0 and p[J['left_shoulder'], 1] > 0
 
 
@@ -111,10 +117,10 @@ def test_root_yaw_turns_the_body_about_z(tmp_path):
     frame[4:8] = [np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]  # +90 deg about y
     rec = deepmimic.read_deepmimic(write_clip(tmp_path / 'turn.txt', [frame, frame]), fps=4.0)
     p = rec.positions_m[0]
-    # Facing +X turns to facing +Y, so the left hip goes from +Y to -X.
+    # Facing +X turns to facing +Y: the left hip's offset (x, y, z) becomes (-y, x, z).
     hip = p[J['left_hip']] - p[0]
-    np.testing.assert_allclose(hip, [-skeleton.BONE_LENGTHS_M[J['left_hip']], 0.0, 0.0],
-                               atol=1e-12)
+    x, y, z = skeleton.REST_OFFSETS_M[J['left_hip']]
+    np.testing.assert_allclose(hip, [-y, x, z], atol=1e-12)
 
 
 def test_uneven_keyframes_are_resampled_uniformly(tmp_path):
@@ -124,7 +130,8 @@ def test_uneven_keyframes_are_resampled_uniformly(tmp_path):
     frames[2][8:12] = [np.cos(half), 0.0, 0.0, np.sin(half)]  # chest +90 deg about z
     rec = deepmimic.read_deepmimic(write_clip(tmp_path / 'uneven.txt', frames), fps=10.0)
     assert rec.num_frames == 4  # t = 0, 0.1, 0.2, 0.3 s
-    np.testing.assert_allclose(rec.positions_m[:, 0, 0], [0.0, 1.0, 1.5, 2.0], atol=1e-12)
+    hips_x = rec.positions_m[:, [J['left_hip'], J['right_hip']], 0].mean(axis=1)
+    np.testing.assert_allclose(hips_x, [0.0, 1.0, 1.5, 2.0], atol=1e-12)
     p = rec.positions_m[2]
     # Halfway between identity and 90 deg: Rz(45) (0, 1, 0) = (-0.707, 0.707, 0).
     spine3 = p[J['spine3']] - p[J['spine2']]

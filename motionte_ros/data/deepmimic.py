@@ -32,7 +32,9 @@ are metres and root positions are metres already (the walk's pelvis is at
 0.85 m, its hip to ankle 0.83 m).  The offsets below are those of the
 pybullet 3.2.7 humanoid.urdf; pass `urdf_path` to read another.
 
-Mapping onto the standard body: the root link is the pelvis, the root ->
+Mapping onto the standard body: the root link (between the hip joints)
+carries the pelvis and hips with the standard body's shape, placed so the
+standard hips' midpoint is on the root; the root ->
 chest bone carries spine1 and spine2, chest -> neck joint is spine3 (the
 shoulders sit at the neck joint's height), the neck link (the head sphere,
 straight up) carries neck and head, collar and shoulder both follow the
@@ -256,9 +258,14 @@ def read_deepmimic(path, urdf_path=None, fps: Optional[float] = None) -> Recordi
         segments[:, j] = kinematics.conjugate_rotations(Q_DEEPMIMIC_TO_STANDARD,
                                                         global_rotations[:, _INDEX[joint]])
         directions[j] = kinematics.change_frame(Q_DEEPMIMIC_TO_STANDARD, direction)
-    positions_m = kinematics.retarget_to_standard(
-        segments, kinematics.change_frame(Q_DEEPMIMIC_TO_STANDARD, root_positions_m),
-        directions)
+    # The humanoid's root sits between its hip joints, the standard pelvis above and
+    # behind its hips: the hips keep the standard body's shape, turned by the root,
+    # and the pelvis goes where the standard hips' midpoint lands on the root.
+    hips = [skeleton.JOINT_INDEX['left_hip'], skeleton.JOINT_INDEX['right_hip']]
+    directions[hips] = skeleton.REST_OFFSETS_M[hips]
+    pelvis_m = kinematics.change_frame(Q_DEEPMIMIC_TO_STANDARD, root_positions_m) \
+        - segments[:, hips[0]] @ skeleton.REST_OFFSETS_M[hips].mean(axis=0)
+    positions_m = kinematics.retarget_to_standard(segments, pelvis_m, directions)
     clip = path.stem.removeprefix('humanoid3d_')
     entry = cmu_index.lookup(path)
     if entry is not None and entry.subject:
