@@ -25,7 +25,7 @@ from motionte_ros.tools.replay import source_from_recording
 import numpy as np
 import pytest
 
-FIXTURE = Path(__file__).resolve().parent / 'fixtures' / 'kinect_v2' / \
+FIXTURE = Path(__file__).resolve().parent / 'fixtures' / 'kinect_v2' / 'laban' / \
     'Ges06_chickenwing_lines11-70.csv'
 SHARED = paths.data_root() / 'kinect_v2'
 J = skeleton.JOINT_INDEX

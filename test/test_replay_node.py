@@ -227,7 +227,8 @@ def test_the_replay_node_does_not_import_torch():
     assert out.stdout.strip() == '[]', out.stdout[:300]
 
 
-KINECT_CSV = REPO / 'test' / 'fixtures' / 'kinect_v2' / 'Ges06_chickenwing_lines11-70.csv'
+KINECT_CSV = REPO / 'test' / 'fixtures' / 'kinect_v2' / 'laban' / \
+    'Ges06_chickenwing_lines11-70.csv'
 
 
 def test_a_kinect_csv_replays_into_the_predictor_with_its_gaps_and_confidences(

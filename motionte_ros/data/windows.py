@@ -43,8 +43,15 @@ class WindowSet:
     def __init__(self, frames: np.ndarray, recording_offsets: np.ndarray,
                  recording_index: np.ndarray, start_frame: np.ndarray, labels: np.ndarray,
                  input_frames: int, output_frames: int,
-                 recording_lengths: Optional[np.ndarray] = None):
-        """Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`."""
+                 recording_lengths: Optional[np.ndarray] = None,
+                 target_frames: Optional[np.ndarray] = None):
+        """
+        Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`.
+
+        `target_frames` (same shape as `frames`) is where targets are cut
+        from, when they differ from what the model observes (a degraded
+        input, the clean truth); default `frames`.
+        """
         n = len(recording_index)
         if not (frames.ndim == 3):
             raise ValueError(f'expected (T, J, 3) frames, got {frames.shape}')
@@ -52,6 +59,10 @@ class WindowSet:
             raise ValueError(f'{n} recording indices, {len(start_frame)} starts, {len(labels)} '
                              f'labels')
         self.frames = frames                      # (T, J, 3)
+        self.target_frames = frames if target_frames is None else target_frames
+        if not (self.target_frames.shape == frames.shape):
+            raise ValueError(f'target frames {self.target_frames.shape} do not match frames '
+                             f'{frames.shape}')
         self.recording_offsets = np.asarray(recording_offsets, dtype=np.int64)  # (R,)
         self.recording_index = np.asarray(recording_index, dtype=np.int64)      # (N,)
         self.start_frame = np.asarray(start_frame, dtype=np.int64)              # (N,)
@@ -68,17 +79,19 @@ class WindowSet:
         """Return the number of window pairs."""
         return int(self.recording_index.size)
 
-    def _gather(self, indices, offset: int, length: int) -> np.ndarray:
+    def _gather(self, indices, offset: int, length: int, source=None) -> np.ndarray:
+        source = self.frames if source is None else source
         first = self.recording_offsets[self.recording_index[indices]] + self.start_frame[indices]
         frame_index = first[:, None] + offset + np.arange(length)  # (B, length)
-        return np.asarray(self.frames[frame_index.reshape(-1)], dtype=np.float32).reshape(
+        return np.asarray(source[frame_index.reshape(-1)], dtype=np.float32).reshape(
             (len(first), length) + self.frames.shape[1:])
 
     def gather(self, indices: Sequence[int]) -> Tuple[np.ndarray, np.ndarray]:
         """Return (inputs (B, input_frames, J, 3), targets (B, output_frames, J, 3)) float32."""
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         return (self._gather(indices, 0, self.input_frames),
-                self._gather(indices, self.input_frames, self.output_frames))
+                self._gather(indices, self.input_frames, self.output_frames,
+                             self.target_frames))
 
     def gather_time_warped(self, indices: Sequence[int], speeds: np.ndarray
                            ) -> Tuple[np.ndarray, np.ndarray]:
@@ -92,6 +105,7 @@ class WindowSet:
         """
         from motionte_ros.data.preprocess import interpolation_weights
         assert self.recording_lengths is not None, 'time warping needs recording_lengths'
+        assert self.target_frames is self.frames, 'time warping needs one frame array'
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         length = self.input_frames + self.output_frames
         rec = self.recording_index[indices]
@@ -120,14 +134,15 @@ class WindowSet:
         """All target windows, (N, output_frames, J, 3) float32 (built once, on first use)."""
         if self._targets is None:
             self._targets = self._gather(np.arange(len(self)), self.input_frames,
-                                         self.output_frames)
+                                         self.output_frames, self.target_frames)
         return self._targets
 
 
 def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
                     recording_lengths: Sequence[int], recording_labels: Sequence[int],
                     selected: Sequence[int], input_frames: int, output_frames: int,
-                    stride_frames: int) -> WindowSet:
+                    stride_frames: int, target_frames: Optional[np.ndarray] = None
+                    ) -> WindowSet:
     """Cut every full window pair with the given stride from the selected recordings."""
     index, starts, labels = [], [], []
     for r in selected:
@@ -139,4 +154,4 @@ def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
     cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64))
     return WindowSet(frames, np.asarray(recording_offsets), cat(index), cat(starts),
                      cat(labels), input_frames, output_frames,
-                     recording_lengths=np.asarray(recording_lengths))
+                     recording_lengths=np.asarray(recording_lengths), target_frames=target_frames)

@@ -29,6 +29,15 @@ the split's `other` trials (for the test split subject 02's punch, bend and
 scoop, swordplay and wash self, never trained on) and every trial of the
 split slowed down `slow_factors` times by resampling (preprocess.resample),
 one group each, averaged over the groups.
+
+`--set tracker` scores what a camera body tracker gives (`tracker_windows`):
+group 'kinect_v2', the real Kinect v2 recordings of <data root>/kinect_v2/laban
+at their own 30 Hz interpolated to the dataset's rate, forecast against the
+tracker's own later frames; and group 'degraded <split>', every trial of the
+split degraded as a tracker degrades it (data/tracker_degradation.py:
+30 Hz, jitter, dropped and inferred joints, camera tilt; the `tracker`
+fields, seeded with `seed`) and scored against the clean motion in the
+tilted frame.  Both root-relative (the normalised windows, as every set).
 """
 
 import argparse
@@ -57,6 +66,8 @@ class EvalConfig:
     # trials slowed down by each of slow_factors, one group each (everyday_windows).
     eval_set: str = 'test'
     slow_factors: Tuple[float, ...] = (1.5, 2.0, 3.0)
+    # 'tracker' set: fields of data/tracker_degradation.TrackerDegradation.
+    tracker: Dict[str, Any] = field(default_factory=dict)
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
     windows_per_action: int = 500        # at most this many seeded windows per action (0: all)
     seed: int = 0                        # seeds the choice of windows
@@ -82,7 +93,8 @@ def select_windows(labels: np.ndarray, windows_per_action: int, seed: int) -> np
     return np.sort(np.concatenate(chosen)) if chosen else np.zeros(0, dtype=np.int64)
 
 
-EVAL_SETS = ('test', 'everyday')
+EVAL_SETS = ('test', 'everyday', 'tracker')
+KINECT_FOLDER = 'kinect_v2/laban'   # the tracker set's real recordings, under the data root
 
 
 @torch.no_grad()
@@ -188,6 +200,50 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
     return windows, names
 
 
+def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed: int):
+    """
+    Return the tracker set of one split: (WindowSet, group names).
+
+    Group 0 'kinect_v2': every Kinect v2 CSV in `kinect_folder`, resampled to
+    the dataset's rate, inputs and targets both the tracker's.  Group 1
+    'degraded <split>': each trial of the split through
+    tracker_degradation.degrade (seed + trial number), inputs the degraded
+    motion, targets the clean motion in the same tilted frame; both with
+    the degraded input's root and mean pose removed, so errors are
+    root-relative.
+    """
+    from motionte_ros.data import preprocess
+    from motionte_ros.data.readers import read_recording
+    from motionte_ros.data.tracker_degradation import degrade
+    from motionte_ros.data.windows import make_window_set
+    cfg = dataset.config
+    files = sorted(Path(kinect_folder).glob('*.csv'))
+    if not files:
+        raise FileNotFoundError(f'no Kinect v2 CSV in {kinect_folder} (the tracker set needs '
+                                f'<data root>/{KINECT_FOLDER}, docs/data.md)')
+    inputs, targets, groups = [], [], []
+    for path in files:
+        recording = read_recording(path)
+        normalized = preprocess.normalize(preprocess.resample(
+            recording.positions_m, recording.fps, cfg.fps))[0].astype(np.float32)
+        inputs.append(normalized)
+        targets.append(normalized)
+        groups.append(0)
+    recs = [r for r in dataset.recordings if r.split == split]
+    for k, r in enumerate(recs):
+        observed, truth = degrade(r.absolute_positions_m(), cfg.fps, degradation, seed + k)
+        centred, _, mean_pose = preprocess.normalize(observed)
+        inputs.append(centred.astype(np.float32))
+        targets.append((truth - truth[:, :1] - mean_pose).astype(np.float32))
+        groups.append(1)
+    lengths = np.array([len(p) for p in inputs], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    windows = make_window_set(np.concatenate(inputs), offsets, lengths, groups,
+                              range(len(inputs)), cfg.input_frames, cfg.output_frames,
+                              cfg.stride_frames, target_frames=np.concatenate(targets))
+    return windows, ['kinect_v2', f'degraded {split}']
+
+
 def load_eval_windows(config: EvalConfig, progress: bool = False):
     """
     Return the windows of config.eval_set and what they are.
@@ -203,7 +259,14 @@ def load_eval_windows(config: EvalConfig, progress: bool = False):
     from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root
     data_config = from_dict(DataConfig, config.data, where='data')
     ds = build_dataset(data_config, progress=progress)
-    windows, names = everyday_windows(ds, config.split, config.slow_factors)
+    if config.eval_set == 'tracker':
+        from motionte_ros.data.tracker_degradation import TrackerDegradation
+        degradation = from_dict(TrackerDegradation, config.tracker, where='tracker')
+        windows, names = tracker_windows(ds, config.split,
+                                         resolve_data_root(data_config) / KINECT_FOLDER,
+                                         degradation, config.seed)
+    else:
+        windows, names = everyday_windows(ds, config.split, config.slow_factors)
     scored = {'data_root': str(resolve_data_root(data_config)),
               'subjects': ds.subjects_by_split()[config.split]}
     return windows, float(data_config.fps), ds.fingerprint, names, scored
@@ -288,7 +351,7 @@ def format_table(results: Dict[str, Any]) -> str:
     cfg = results['config']
     where = (f"{cfg['eval_set']} set of the {cfg.get('split', 'test')} split, "
              if 'eval_set' in cfg else '')
-    over = 'groups' if cfg.get('eval_set') == 'everyday' else 'actions'
+    over = 'groups' if cfg.get('eval_set') in ('everyday', 'tracker') else 'actions'
     lines = [f"MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
     if results.get('data_root'):
@@ -321,7 +384,8 @@ def main(argv=None) -> int:
                         help="subjects scored, e.g. 16 17 (default: the config's test_subjects)")
     parser.add_argument('--set', choices=EVAL_SETS, dest='eval_set',
                         help="'test' (default): the split by action; 'everyday': its "
-                             "'other' trials and its trials slowed down")
+                             "'other' trials and its trials slowed down; 'tracker': the "
+                             "Kinect v2 recordings and the split degraded like a tracker")
     parser.add_argument('--split', choices=('test', 'val'),
                         help='split scored (default test; val to choose recipes)')
     args = parser.parse_args(argv)

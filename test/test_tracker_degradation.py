@@ -1,0 +1,131 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Clean motion degraded like a body tracker's, and the evaluate command's tracker set."""
+
+import json
+from pathlib import Path
+
+from motionte_ros.body import skeleton
+from motionte_ros.data.tracker_degradation import degrade, DISTAL_JOINTS, TrackerDegradation
+from motionte_ros.training import evaluate
+import numpy as np
+import pytest
+
+FIXTURES = Path(__file__).resolve().parent / 'fixtures'
+
+
+def _walk(num_frames=600, fps=60.0):
+    """A rigid body gliding along X and bobbing (bone lengths constant)."""
+    t = np.arange(num_frames) / fps
+    path = np.stack([1.2 * t, 0.0 * t, 0.95 + 0.03 * np.sin(2 * np.pi * t)], axis=1)
+    return skeleton.rest_pose_m()[None] + path[:, None, :]
+
+
+def test_the_degradation_is_seeded_and_off_when_zeroed():
+    clean = _walk()
+    config = TrackerDegradation()
+    a, truth_a = degrade(clean, 60.0, config, seed=3)
+    b, truth_b = degrade(clean, 60.0, config, seed=3)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, degrade(clean, 60.0, config, seed=4)[0])
+    off = TrackerDegradation(rate_hz=0.0, bone_std_low_m=0.0, bone_std_high_m=0.0,
+                             lost_fraction=0.0, tilt_max_deg=0.0)
+    observed, truth = degrade(clean, 60.0, off, seed=0)
+    np.testing.assert_allclose(observed, clean, atol=1e-12)
+    np.testing.assert_allclose(truth, clean, atol=1e-12)
+    with pytest.raises(ValueError, match='invalid tracker degradation'):
+        TrackerDegradation(lost_fraction=1.5)
+
+
+def test_jitter_losses_and_tilt_are_the_measured_tracker_ones():
+    clean = _walk()
+    medians, worst, tilts = [], [], []
+    for seed in range(40):
+        observed, truth = degrade(clean, 60.0, TrackerDegradation(rate_hz=0.0,
+                                                                  lost_fraction=0.0), seed)
+        bones = skeleton.bone_lengths_of(observed)[:, 1:].std(axis=0) * 1000  # mm
+        medians.append(np.median(bones))
+        worst.append(bones.max())
+        up = truth[:, skeleton.JOINT_INDEX['head']] - truth[:, skeleton.JOINT_INDEX['pelvis']]
+        clean_up = clean[:, skeleton.JOINT_INDEX['head']] - clean[:, 0]
+        cos = np.sum(up * clean_up, axis=1) / np.linalg.norm(up, axis=1) / np.linalg.norm(
+            clean_up, axis=1)
+        tilts.append(np.degrees(np.arccos(np.clip(cos.min(), -1, 1))))
+    # Kinect v2 (docs/data.md): median bone std 2-16 mm per recording, worst 14-70 mm.
+    assert 1.5 < min(medians) and max(medians) < 18 and max(medians) > 12
+    assert 7 < min(worst) and max(worst) < 80 and max(worst) > 45
+    assert max(tilts) <= 15.0 + 1e-6 and max(tilts) > 10.0
+    # 5 % of the joints dropped (stale) or inferred, at 30 Hz, on the tracker's frames.
+    observed, truth = degrade(clean, 60.0, TrackerDegradation(bone_std_low_m=0.0,
+                                                              bone_std_high_m=0.0,
+                                                              tilt_max_deg=0.0), seed=1)
+    assert len(observed) == len(truth) == 599  # to the last 30 Hz sample
+    tracker = observed[::2]
+    stale = np.all(np.abs(np.diff(tracker, axis=0)) < 1e-12, axis=-1)    # dropped joints
+    assert 0.015 < stale.mean() < 0.035
+    distal = [skeleton.JOINT_INDEX[j] for j in DISTAL_JOINTS]
+    assert len(distal) == 8
+
+
+def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path):
+    from motionte_ros.data.dataset import build_dataset, DataConfig
+    ds = build_dataset(DataConfig(data_root=str(FIXTURES), cache_dir=str(tmp_path),
+                                  input_frames=10, output_frames=10, stride_frames=5,
+                                  val_subjects=('35',), test_subjects=()))
+    windows, names = evaluate.tracker_windows(ds, 'train', FIXTURES / 'kinect_v2' / 'laban',
+                                              TrackerDegradation(), seed=0)
+    assert names == ['kinect_v2', 'degraded train']
+    counts = np.bincount(windows.labels, minlength=2)
+    # The Kinect fixture: 61 frames at 30 Hz -> 121 at 60 Hz; 07_03: 60 -> 59 frames.
+    assert counts[0] == len(range(0, 121 - 20 + 1, 5)) and counts[1] == len(
+        range(0, 59 - 20 + 1, 5))
+    kinect = np.flatnonzero(windows.labels == 0)[0]
+    x, y = windows.gather([kinect])
+    np.testing.assert_array_equal(windows.frames[10:20], y[0])   # the tracker's own future
+    degraded = np.flatnonzero(windows.labels == 1)[0]
+    x, y = windows.gather([degraded])
+    assert not np.allclose(x[0, -1], windows.target_frames[windows.recording_offsets[1] + 9])
+    assert np.abs(x[0, -1] - windows.target_frames[windows.recording_offsets[1] + 9]).max() \
+        < 0.3
+    with pytest.raises(FileNotFoundError, match='kinect_v2/laban'):
+        evaluate.tracker_windows(ds, 'train', tmp_path, TrackerDegradation(), 0)
+
+
+def test_evaluate_command_scores_the_tracker_set(tmp_path, capsys):
+    from motionte_ros.config import from_dict
+    from motionte_ros.training import train
+    from motionte_ros.training.tiny import tiny_train_config
+    model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
+             'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
+             'velocity_residual': True, 'input_frames': 5, 'output_frames': 10}
+    ckpt = tmp_path / 'm.pt'
+    train.run(from_dict(train.TrainConfig, tiny_train_config(
+        ckpt, model_config=model, epochs=1, classifier_epochs=0)), progress=False)
+    config = tmp_path / 'eval.yaml'
+    config.write_text(
+        f'data: {{data_root: "{FIXTURES}", cache_dir: "{tmp_path / "cache"}", '
+        'input_frames: 10, output_frames: 10, stride_frames: 5, val_subjects: ["07"], '
+        'test_subjects: ["35"]}\nhorizons_ms: [80, 160]\ntracker: {lost_fraction: 0.1}\n')
+    out = tmp_path / 'e.json'
+    assert evaluate.main(['--checkpoint', str(ckpt), '--config', str(config),
+                          '--set', 'tracker', '--split', 'val', '--json', str(out)]) == 0
+    table = capsys.readouterr().out
+    assert 'tracker set of the val split, average over groups' in table
+    results = json.loads(out.read_text())
+    assert results['windows_per_action'] == {'kinect_v2': 21, 'degraded val': 8}
+    assert results['config']['tracker'] == {'lost_fraction': 0.1}
+    assert set(results['models']) == {'zero_velocity', 'constant_velocity', 'm'}
+    zero = results['models']['zero_velocity']['per_action']['kinect_v2']
+    assert 0 < zero['80'] < zero['160']
