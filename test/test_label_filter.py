@@ -110,3 +110,29 @@ def test_hysteresis_keeps_the_label_through_a_near_tie():
     assert flips[id(plain)] >= 10 and flips[id(sticky)] == 0
     with pytest.raises(ValueError, match='hysteresis'):
         LabelFilterConfig(hysteresis=0.5)
+
+
+def test_a_new_body_is_unknown_until_a_belief_reaches_the_start_threshold():
+    # Ten classes and unknown; the first windows favour class 3 weakly (its belief after
+    # the first window is 0.39, as the shipped classifier gives a new body), then clearly.
+    weak = np.full(11, 0.48 / 9)
+    weak[3], weak[10] = 0.39, 0.13
+    strong = np.full(11, 0.02)
+    strong[3], strong[10] = 0.7, 0.12
+    f = LabelFilter(11)
+    published, beliefs = [], []
+    for i in range(12):
+        belief = f.update(weak if i < 3 else strong, T0_NS + i * PERIOD_NS)
+        published.append(f.index)
+        beliefs.append(belief[3])
+    assert beliefs[0] == pytest.approx(0.39, abs=0.01)
+    first_known = next(i for i, b in enumerate(beliefs) if b >= 0.5)  # the default start
+    assert first_known >= 1
+    # unknown (index 10) while no belief has reached it, then the class, and no other.
+    assert published[:first_known] == [10] * first_known
+    assert published[first_known:] == [3] * (12 - first_known)
+    changes = sum(a != b for a, b in zip(published, published[1:]))
+    assert changes == 1
+    assert LabelFilterConfig().start_belief == 0.5
+    with pytest.raises(ValueError, match='start_belief'):
+        LabelFilterConfig(start_belief=1.5)

@@ -24,7 +24,12 @@ and otherwise jumps to a uniformly drawn state.  Each update multiplies the
 predicted belief by e ** w, w = min(1, dt / evidence_interval_s): windows
 closer in time than evidence_interval_s overlap and count as part of one
 observation.  The smoothed label is the belief's argmax, kept until another
-state's belief is `hysteresis` times its own.
+state's belief is `hysteresis` times its own.  A new (or reset) body's
+label starts as `unknown` and stays so until some state's belief reaches
+`start_belief` (default 0.5: that state outweighs all the others together);
+only then does the argmax rule above take over.  Without it a new body
+published its first window's top class at the uniform prior's low belief
+(0.39) for a few windows, then `unknown`: one spurious change per reset.
 """
 
 from dataclasses import dataclass
@@ -54,6 +59,7 @@ class LabelFilterConfig:
     switch_rate_hz: float = 5.0        # switching prior: label switches per second
     evidence_interval_s: float = 0.03  # span of windows that counts as one observation
     hysteresis: float = 4.0            # the label changes when another's belief is this x its
+    start_belief: float = 0.5          # a new body's label is unknown until a belief >= this
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
@@ -63,6 +69,8 @@ class LabelFilterConfig:
             raise ValueError(f'evidence_interval_s must be > 0, got {self.evidence_interval_s}')
         if not self.hysteresis >= 1.0:
             raise ValueError(f'hysteresis must be >= 1, got {self.hysteresis}')
+        if not 0.0 <= self.start_belief <= 1.0:
+            raise ValueError(f'start_belief must be in [0, 1], got {self.start_belief}')
 
 
 @dataclass(frozen=True)
@@ -88,11 +96,12 @@ class LabelFilter:
     """Forward filter of one body's label; update() once per classified window."""
 
     def __init__(self, num_states: int, config: LabelFilterConfig = LabelFilterConfig()):
-        """Start from a uniform belief over `num_states` (classes and unknown)."""
+        """Start from a uniform belief over `num_states` (classes, then unknown last)."""
         self.config = config
         self.belief = np.full(num_states, 1.0 / num_states)  # (S,)
         self.last_stamp_ns: Optional[int] = None
-        self.index: Optional[int] = None  # the published state
+        self.index: int = num_states - 1  # the published state: unknown until started
+        self.started = False              # some belief has reached config.start_belief
 
     def update(self, evidence_: np.ndarray, stamp_ns: int) -> np.ndarray:
         """Fold one window's evidence (S,) at `stamp_ns` into the belief; return it (S,)."""
@@ -108,7 +117,10 @@ class LabelFilter:
         posterior = prior * np.asarray(evidence_, dtype=np.float64) ** weight
         self.belief = posterior / posterior.sum()
         best = int(np.argmax(self.belief))
-        if self.index is None or self.belief[best] > cfg.hysteresis * self.belief[self.index]:
+        if not self.started:
+            if self.belief[best] >= cfg.start_belief:
+                self.started, self.index = True, best
+        elif self.belief[best] > cfg.hysteresis * self.belief[self.index]:
             self.index = best
         return self.belief
 
