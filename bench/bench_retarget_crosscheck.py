@@ -100,7 +100,7 @@ GROUPS = {'trunk': ('spine1', 'spine2', 'spine3', 'neck', 'head'),
 
 
 def table(rows) -> str:
-    """Return the per-trial table (mm) as Markdown."""
+    """Return the per-trial errors (mm) as a Markdown table."""
     head = ['trial', 'from', 'lag ms', 'mean'] + list(GROUPS) + ['pelvis path', 'travel']
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for r in rows + [_mean_row(rows)]:

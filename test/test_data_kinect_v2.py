@@ -94,7 +94,7 @@ def _ntu_body_lines(body_id, positions, states):
 
 
 def _camera_pose(shift_x=0.0):
-    """A standing Kinect body in the camera frame, 2.5 m in front of the sensor."""
+    """Return a standing Kinect body in the camera frame, 2.5 m in front of the sensor."""
     rest = skeleton.rest_pose_m()   # standard frame, facing +X
     kinect = np.zeros((25, 3))
     for name, joint in (('SpineBase', 'pelvis'), ('SpineMid', 'spine2'), ('Neck', 'neck'),

@@ -312,9 +312,8 @@ def test_daz_and_deepmimic_trials_are_read_and_cross_checks_never_are(tmp_path):
     assert by_name['cmu/13_01'].subject == '13' and by_name['cmu/13_01'].action == 'jumping'
     assert by_name['cmu/13_01'].source.endswith('deepmimic/13/13_01.txt')
     # The default formats read neither; a format outside INDEX_FORMATS is refused.
-    assert {r.name for r in build_dataset(_fixture_config(
-        tmp_path, data_root=str(root), short_trials='keep')).recordings} == {'cmu/07_03',
-                                                                            'cmu/35_17'}
+    plain = build_dataset(_fixture_config(tmp_path, data_root=str(root), short_trials='keep'))
+    assert {r.name for r in plain.recordings} == {'cmu/07_03', 'cmu/35_17'}
     with pytest.raises(ValueError, match='formats must be some of'):
         _fixture_config(tmp_path, formats=('c3d',))
 

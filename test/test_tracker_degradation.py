@@ -27,7 +27,7 @@ FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 
 
 def _walk(num_frames=600, fps=60.0):
-    """A rigid body gliding along X and bobbing (bone lengths constant)."""
+    """Return a rigid body gliding along X and bobbing (bone lengths constant)."""
     t = np.arange(num_frames) / fps
     path = np.stack([1.2 * t, 0.0 * t, 0.95 + 0.03 * np.sin(2 * np.pi * t)], axis=1)
     return skeleton.rest_pose_m()[None] + path[:, None, :]

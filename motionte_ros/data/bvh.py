@@ -26,7 +26,8 @@ gets a one-line error naming them.
 
 The channel order comes from the file (CMU: root Xposition Yposition
 Zposition Zrotation Yrotation Xrotation, joints Zrotation Yrotation
-Xrotation, i.e. R = Rz @ Ry @ Rx; DAZ joints Zrotation Xrotation Yrotation).  CMU conversion traps handled here: the
+Xrotation, i.e. R = Rz @ Ry @ Rx; DAZ joints Zrotation Xrotation Yrotation).
+CMU conversion traps handled here: the
 first frame is a T-pose added by the converter (dropped by default), the
 header's Frame Time is always 1/120 s (the true rate comes from an argument
 or the CMU index; the header only for a file the index does not know), and
@@ -487,5 +488,5 @@ def read_bvh(path, fps: Optional[float] = None, description: Optional[str] = Non
                      fps=float(fps), subject=subject,
                      action=labels.action_from_cmu_description(description),
                      source=str(path), description=description, fps_source=fps_source,
-                     notes=f'BVH {placed.layout} layout; joints not placed: '
-                               f'{", ".join(placed.unplaced) or "none"}')
+                     notes=(f'BVH {placed.layout} layout; joints not placed: '
+                            f'{", ".join(placed.unplaced) or "none"}'))

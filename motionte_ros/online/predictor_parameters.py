@@ -81,8 +81,9 @@ PARAMETERS: Dict[str, ParameterSpec] = {
                         '(motionte_ros/Skeleton), kinect_markers (Azure Kinect MarkerArray) '
                         'or pose_array', choices=INPUT_TYPES),
     'joint_mapping': _text('standard', 'tracker preset (standard, azure_kinect, kinect_v2, '
-                           'zed_body_34, zed_body_38, mediapipe_33) or 24 comma-separated tracker joint '
-                           'names in standard-joint order (a+b averages, empty = missing)',
+                           'zed_body_34, zed_body_38, mediapipe_33) or 24 comma-separated '
+                           'tracker joint names in standard-joint order (a+b averages, '
+                           'empty = missing)',
                            MAX_LIST_LENGTH, min_length=1),
     'pose_array_joint_order': _text('', 'joint names of the PoseArray poses, comma-separated, '
                                     'or a preset name; empty: the joint_mapping preset order',

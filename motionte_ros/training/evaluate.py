@@ -385,7 +385,7 @@ def main(argv=None) -> int:
     parser.add_argument('--set', choices=EVAL_SETS, dest='eval_set',
                         help="'test' (default): the split by action; 'everyday': its "
                              "'other' trials and its trials slowed down; 'tracker': the "
-                             "Kinect v2 recordings and the split degraded like a tracker")
+                             'Kinect v2 recordings and the split degraded like a tracker')
     parser.add_argument('--split', choices=('test', 'val'),
                         help='split scored (default test; val to choose recipes)')
     args = parser.parse_args(argv)
