@@ -96,8 +96,10 @@ def test_bad_settings_are_rejected():
 
 def test_hysteresis_keeps_the_label_through_a_near_tie():
     a, b = np.array([0.52, 0.48, 0.0]), np.array([0.48, 0.52, 0.0])
-    plain = LabelFilter(3, LabelFilterConfig(hysteresis=1.0))
-    sticky = LabelFilter(3, LabelFilterConfig(hysteresis=2.0))
+    # start_belief 0: the near tie never reaches the default start belief; this is about
+    # the label once started.
+    plain = LabelFilter(3, LabelFilterConfig(hysteresis=1.0, start_belief=0.0))
+    sticky = LabelFilter(3, LabelFilterConfig(hysteresis=2.0, start_belief=0.0))
     flips = {id(plain): 0, id(sticky): 0}
     last = {}
     for i in range(300):
@@ -126,13 +128,12 @@ def test_a_new_body_is_unknown_until_a_belief_reaches_the_start_threshold():
         published.append(f.index)
         beliefs.append(belief[3])
     assert beliefs[0] == pytest.approx(0.39, abs=0.01)
-    first_known = next(i for i, b in enumerate(beliefs) if b >= 0.5)  # the default start
-    assert first_known >= 1
-    # unknown (index 10) while no belief has reached it, then the class, and no other.
-    assert published[:first_known] == [10] * first_known
+    # unknown (index 10) while class 3's belief is under the start belief (0.6 by
+    # default), then class 3 and no other: one change.
+    first_known = published.index(3)
+    assert all(b < 0.6 for b in beliefs[:first_known]) and beliefs[first_known] >= 0.6
+    assert published[:first_known] == [10] * first_known and first_known >= 1
     assert published[first_known:] == [3] * (12 - first_known)
-    changes = sum(a != b for a, b in zip(published, published[1:]))
-    assert changes == 1
-    assert LabelFilterConfig().start_belief == 0.5
+    assert LabelFilterConfig().start_belief == 0.6
     with pytest.raises(ValueError, match='start_belief'):
         LabelFilterConfig(start_belief=1.5)

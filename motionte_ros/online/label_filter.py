@@ -25,11 +25,12 @@ predicted belief by e ** w, w = min(1, dt / evidence_interval_s): windows
 closer in time than evidence_interval_s overlap and count as part of one
 observation.  The smoothed label is the belief's argmax, kept until another
 state's belief is `hysteresis` times its own.  A new (or reset) body's
-label starts as `unknown` and stays so until some state's belief reaches
-`start_belief` (default 0.5: that state outweighs all the others together);
-only then does the argmax rule above take over.  Without it a new body
-published its first window's top class at the uniform prior's low belief
-(0.39) for a few windows, then `unknown`: one spurious change per reset.
+label is `unknown` until some state's belief reaches `start_belief`; that
+state is the first label, and the argmax rule above takes over.  Before, a
+new body published its first window's top class at the uniform prior's low
+belief (0.39) for a few windows, then `unknown`: spurious changes at every
+reset.  0.6: on the shipped walking clip a wrong class (basketball) reaches
+0.51 in the first windows after a reset, the right ones 0.8 and more.
 """
 
 from dataclasses import dataclass
@@ -59,7 +60,7 @@ class LabelFilterConfig:
     switch_rate_hz: float = 5.0        # switching prior: label switches per second
     evidence_interval_s: float = 0.03  # span of windows that counts as one observation
     hysteresis: float = 4.0            # the label changes when another's belief is this x its
-    start_belief: float = 0.5          # a new body's label is unknown until a belief >= this
+    start_belief: float = 0.6          # a new body's label is unknown until a belief >= this
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
@@ -100,8 +101,8 @@ class LabelFilter:
         self.config = config
         self.belief = np.full(num_states, 1.0 / num_states)  # (S,)
         self.last_stamp_ns: Optional[int] = None
-        self.index: int = num_states - 1  # the published state: unknown until started
-        self.started = False              # some belief has reached config.start_belief
+        self.index: int = num_states - 1  # the published state: unknown (last) until started
+        self.started = False              # some state's belief has reached start_belief
 
     def update(self, evidence_: np.ndarray, stamp_ns: int) -> np.ndarray:
         """Fold one window's evidence (S,) at `stamp_ns` into the belief; return it (S,)."""
