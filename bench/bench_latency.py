@@ -61,8 +61,9 @@ def _model_path(arg: str, folder: Path) -> Path:
     # Untrained weights time exactly like trained ones of the same size; written by
     # a child process so that this one never imports torch (see run_scenario).
     path = folder / 'h_te_default_size.pt'
-    subprocess.run([sys.executable, '-c', 'import sys; from motionte_ros import checkpoint; '
-                    'from motionte_ros.models import registry; checkpoint.save(sys.argv[1], '
+    subprocess.run([sys.executable, '-c', 'import sys; '
+                    'from motionte_ros.models import checkpoint, registry; '
+                    'checkpoint.save(sys.argv[1], '
                     "registry.build('h_te', {}), fps=60.0)", str(path)], check=True)
     print(f'no shipped model: timing an untrained default-size H-TE ({path})')
     return path

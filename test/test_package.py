@@ -96,7 +96,7 @@ def test_cmake_build_of_the_tracked_sources_installs_everything(source_copy, tmp
     assert (prefix / 'bin' / 'motionte').exists()
     assert (prefix / 'share' / 'motionte_ros' / 'package.xml').exists()
     # The installed tree alone imports the messages and the library together.
-    code = ('from motionte_ros.msg import Skeleton; from motionte_ros import skeleton; '
+    code = ('from motionte_ros.msg import Skeleton; from motionte_ros.body import skeleton; '
             'print(len(skeleton.JOINT_NAMES))')
     result = subprocess.run(
         [sys.executable, '-c', code], cwd=tmp_path, check=True, capture_output=True,
