@@ -15,7 +15,7 @@
 """
 Every command the docs show with the shipped model runs, with the shipped model's shapes.
 
-The commands are read from the code blocks of README.md and docs/*.md; each
+The commands are read from the code blocks of README.md and docs/**/*.md; each
 runs as written except that the shipped checkpoint (and any other checkpoint
 it names) is a tiny H-TE that, like the shipped one, observes 10 frames and
 forecasts 100; the data is a small data root written here; the configs are
@@ -56,12 +56,12 @@ SHORTER = {'--repeats': '2', '--duration-s': '4'}
 def doc_commands():
     """Return every command of a docs code block that names the shipped model, joined."""
     found = []
-    for page in [REPO / 'README.md'] + sorted((REPO / 'docs').glob('*.md')):
+    for page in [REPO / 'README.md'] + sorted((REPO / 'docs').rglob('*.md')):
         for block in re.findall(r'```[a-z]*\n(.*?)```', page.read_text(), re.S):
             for command in block.replace('\\\n', ' ').splitlines():
                 command = command.split('  #')[0].strip()
                 if SHIPPED in command and re.match(r'(motionte|python|scripts/)', command):
-                    found.append((page.name, command))
+                    found.append((str(page.relative_to(REPO)), command))
     return found
 
 

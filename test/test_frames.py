@@ -123,7 +123,7 @@ def test_real_walking_and_running_stay_far_inside_the_threshold(path):
 
 
 def test_the_up_axis_bench_runs_on_the_fixture_and_writes_json(tmp_path):
-    """bench/up_axis_angles.py, as docs/predictor.md runs it, on the fixture walk."""
+    """bench/up_axis_angles.py, as docs/studies/up_axis.md runs it, on the fixture walk."""
     import json
     import subprocess
     import sys
