@@ -55,8 +55,10 @@ At inference dropout is off; Monte-Carlo dropout
 (models/uncertainty.py) switches it on at the final probability.
 """
 
+import dataclasses
+from dataclasses import dataclass
 import math
-from typing import Dict, Tuple
+from typing import Any, Dict, Mapping, Tuple
 
 from motionte_ros.body import skeleton
 from motionte_ros.models import dct
@@ -66,6 +68,64 @@ from torch import nn
 NUM_COORDS = skeleton.NUM_JOINTS * 3  # 72 numbers per frame
 # Hidden-layer nonlinearities: 'sigmoid' is the paper's; 'tanh' is a named modern option.
 ACTIVATIONS = {'sigmoid': torch.sigmoid, 'tanh': torch.tanh}
+
+
+@dataclass(frozen=True)
+class HeadConfig:
+    """What every temporal encoder shares: its input's treatment and its output head."""
+
+    residual: bool = False               # True: predict offsets from the last input frame
+    residual_gate: bool = False          # with residual: learn each output's weight on it
+    output_dct_coefficients: int = 0     # > 0: output the K lowest DCT coefficients over time
+    input_dropout: float = 0.3           # dropout on the input (trainer schedules it)
+    init: str = 'sparse_gaussian'        # 'sparse_gaussian' (paper) or 'xavier'
+    input_scale: float = 1.0             # network units per metre, of inputs and outputs
+    activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
+    relative_input: bool = False         # encoder sees the window minus its last pose
+    relative_anchor: bool = False        # with relative_input: last frame = the pose
+    anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
+    velocity_residual: bool = False      # with residual: + learnt damped constant velocity
+    velocity_damping_frames: float = 10.0  # its gains start at tau (1 - exp(-t / tau))
+    fallback_gate: bool = False          # with residual: learnt trust, else the last pose
+
+
+# The head's keys: files (YAML model_config, checkpoints) hold them flat, beside the encoder's.
+HEAD_FIELDS: Tuple[str, ...] = tuple(f.name for f in dataclasses.fields(HeadConfig))
+
+
+def nest_head(values: Mapping[str, Any], where: str = '') -> Dict[str, Any]:
+    """
+    Return an encoder config dict with its flat head keys gathered under 'head'.
+
+    Files hold the head's keys flat (every checkpoint written before HeadConfig
+    existed does); a 'head' mapping or HeadConfig may be given as well, but
+    not a key both ways.
+    """
+    out = {k: v for k, v in values.items() if k not in HEAD_FIELDS}
+    flat = {k: v for k, v in values.items() if k in HEAD_FIELDS}
+    given = out.pop('head', None)
+    if isinstance(given, HeadConfig):
+        given = dataclasses.asdict(given)
+    if given is not None and not isinstance(given, Mapping):
+        raise ValueError(f'{where or "model"}.head: expected a mapping, got {given!r}')
+    both = sorted(set(flat) & set(given or {}))
+    if both:
+        raise ValueError(f'{where or "model"}: {both} given both flat and under head; '
+                         'give each once')
+    if flat or given is not None:
+        out['head'] = {**(given or {}), **flat}
+    return out
+
+
+def flatten_head(values: Mapping[str, Any]) -> Dict[str, Any]:
+    """Return a config dict with its 'head' entries flat beside the encoder's, as files hold."""
+    out = {}
+    for key, value in values.items():  # the head's keys where 'head' stood
+        if key != 'head':
+            out[key] = value
+        elif value is not None:
+            out.update(dataclasses.asdict(value) if isinstance(value, HeadConfig) else value)
+    return out
 
 
 def init_weight_(weight: torch.Tensor, bias: torch.Tensor, scheme: str,
@@ -133,76 +193,76 @@ class TemporalEncoder(nn.Module):
     """Base class: input checks, input dropout, shared decoder and optional residual."""
 
     def __init__(self, input_frames: int, output_frames: int, bottleneck_units: int,
-                 upper_units: int, residual: bool, input_dropout: float,
-                 num_joints: int = skeleton.NUM_JOINTS, input_scale: float = 1.0,
-                 activation: str = 'sigmoid', relative_input: bool = False,
-                 residual_gate: bool = False, output_dct_coefficients: int = 0,
-                 relative_anchor: bool = False, anchor_scale: float = 0.0,
-                 velocity_residual: bool = False, velocity_damping_frames: float = 10.0,
-                 fallback_gate: bool = False):
+                 upper_units: int, head: HeadConfig,
+                 num_joints: int = skeleton.NUM_JOINTS):
         super().__init__()
+        if not isinstance(head, HeadConfig):
+            raise TypeError(f'head must be a HeadConfig, got {type(head).__name__}')
+        self.head = head
         # Joints per frame: the standard body's 24, or a benchmark's native joint set.
         self.num_joints = num_joints
         if not (input_frames > 0 and output_frames > 0):
             raise ValueError('frame counts must be positive')
         self.input_frames = input_frames
         self.output_frames = output_frames
-        self.residual = residual
-        self.input_dropout = input_dropout  # set by the trainer's schedule
-        if not (input_scale > 0):
-            raise ValueError(f'input scale must be positive, got {input_scale}')
-        self.input_scale = input_scale  # network units per metre, of inputs and outputs
-        if activation not in ACTIVATIONS:
-            raise ValueError(f'unknown activation {activation!r}; expected one of '
+        self.residual = head.residual
+        self.input_dropout = head.input_dropout  # set by the trainer's schedule
+        if not (head.input_scale > 0):
+            raise ValueError(f'input scale must be positive, got {head.input_scale}')
+        self.input_scale = head.input_scale  # network units per metre, of inputs and outputs
+        if head.activation not in ACTIVATIONS:
+            raise ValueError(f'unknown activation {head.activation!r}; expected one of '
                              f'{sorted(ACTIVATIONS)}')
-        self.act = ACTIVATIONS[activation]  # every hidden layer but the bottleneck
-        self.relative_input = relative_input
-        if not (relative_input or not relative_anchor):
+        self.act = ACTIVATIONS[head.activation]  # every hidden layer but the bottleneck
+        self.relative_input = head.relative_input
+        if not (head.relative_input or not head.relative_anchor):
             raise ValueError('relative_anchor needs relative_input')
-        self.relative_anchor = relative_anchor
-        if not (anchor_scale >= 0 and (relative_anchor or not anchor_scale)):
+        self.relative_anchor = head.relative_anchor
+        if not (head.anchor_scale >= 0 and (head.relative_anchor or not head.anchor_scale)):
             raise ValueError('anchor_scale needs relative_anchor and must be >= 0')
         # The anchored pose's weight before input_scale: its own units per metre.
-        self.anchor_weight = anchor_scale / input_scale if anchor_scale else 1.0
+        self.anchor_weight = head.anchor_scale / head.input_scale if head.anchor_scale else 1.0
         self.upper = nn.Linear(bottleneck_units, upper_units)
         # Numbers over time per output coordinate: frames, or the lowest DCT coefficients.
-        if not (0 <= output_dct_coefficients <= output_frames):
+        if not (0 <= head.output_dct_coefficients <= output_frames):
             raise ValueError(f'output_dct_coefficients must lie in 0..{output_frames}, '
-                             f'got {output_dct_coefficients}')
-        self.output_steps = output_dct_coefficients or output_frames
+                             f'got {head.output_dct_coefficients}')
+        self.output_steps = head.output_dct_coefficients or output_frames
         self.output = nn.Linear(upper_units, self.output_steps * num_joints * 3)
         # (T_out, K) inverse DCT of the lowest K coefficients; None = frames directly.
-        self.register_buffer('output_basis', dct.dct_matrix(output_frames).T[
-            :, :output_dct_coefficients].contiguous() if output_dct_coefficients else None,
-            persistent=False)
+        k = head.output_dct_coefficients
+        self.register_buffer('output_basis', dct.dct_matrix(output_frames).T[:, :k].contiguous()
+                             if k else None, persistent=False)
         # Weight of the last observed pose in each output number, learnt from 1.
-        if not (residual or not residual_gate):
+        if not (head.residual or not head.residual_gate):
             raise ValueError('residual_gate needs residual')
         self.residual_gate = (nn.Parameter(torch.ones(output_frames, num_joints, 3))
-                              if residual_gate else None)
+                              if head.residual_gate else None)
         # Gain of the last frame-to-frame motion in each output frame and joint, learnt
         # from a constant velocity damped over velocity_damping_frames.
-        if velocity_residual and not residual:
+        if head.velocity_residual and not head.residual:
             raise ValueError('velocity_residual needs residual')
-        if not velocity_damping_frames > 0:
+        if not head.velocity_damping_frames > 0:
             raise ValueError('velocity_damping_frames must be positive')
-        if velocity_residual and input_frames < 2:
+        if head.velocity_residual and input_frames < 2:
             raise ValueError('velocity_residual needs at least 2 input frames')
         steps = torch.arange(1, output_frames + 1, dtype=torch.float32)
+        tau = head.velocity_damping_frames
         self.velocity_gain = (nn.Parameter(
-            (velocity_damping_frames * (1.0 - torch.exp(-steps / velocity_damping_frames)))
-            .view(-1, 1, 1).repeat(1, num_joints, 1)) if velocity_residual else None)
+            (tau * (1.0 - torch.exp(-steps / tau))).view(-1, 1, 1).repeat(1, num_joints, 1))
+            if head.velocity_residual else None)
         # Per window and output frame: how far the forecast departs from the last pose.
-        if fallback_gate and not residual:
+        if head.fallback_gate and not head.residual:
             raise ValueError('fallback_gate needs residual')
-        self.fallback = nn.Linear(bottleneck_units, output_frames) if fallback_gate else None
+        self.fallback = nn.Linear(bottleneck_units, output_frames) if head.fallback_gate else None
 
     def encode(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Return hidden features (each (B, D)) including 'lower' and 'bottleneck'."""
         raise NotImplementedError
 
-    def init_weights(self, scheme: str, seed: int = 0) -> None:
-        """Initialise every weight with `scheme` ('sparse_gaussian' or 'xavier')."""
+    def init_weights(self, scheme: str = '', seed: int = 0) -> None:
+        """Initialise every weight with `scheme` ('sparse_gaussian', 'xavier'; '' = head.init)."""
+        scheme = scheme or self.head.init
         generator = torch.Generator().manual_seed(seed)
         for module in self.modules():
             if module is self.fallback:

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Dict, Sequence, Tuple
 
 from motionte_ros.body import skeleton
-from motionte_ros.models.base import GroupedLinear, TemporalEncoder
+from motionte_ros.models.base import GroupedLinear, HeadConfig, TemporalEncoder
 import torch
 from torch import nn
 
@@ -53,19 +53,7 @@ class HTEConfig:
     body_units: int = 300                # units of the body layer
     bottleneck_units: int = 100          # the linear bottleneck (the representation)
     upper_units: int = 300               # last hidden layer before the output (sigmoid)
-    residual: bool = False               # True: predict offsets from the last input frame
-    residual_gate: bool = False          # with residual: learn each output's weight on it
-    output_dct_coefficients: int = 0     # > 0: output the K lowest DCT coefficients over time
-    input_dropout: float = 0.3           # dropout on the input (trainer schedules it)
-    init: str = 'sparse_gaussian'        # 'sparse_gaussian' (paper) or 'xavier'
-    input_scale: float = 1.0             # network units per metre, of inputs and outputs
-    activation: str = 'sigmoid'          # hidden layers: 'sigmoid' (paper) or 'tanh'
-    relative_input: bool = False         # encoder sees the window minus its last pose
-    relative_anchor: bool = False        # with relative_input: last frame = the pose
-    anchor_scale: float = 0.0            # network units per metre of that pose; 0 = input_scale
-    velocity_residual: bool = False      # with residual: + learnt damped constant velocity
-    velocity_damping_frames: float = 10.0  # its gains start at tau (1 - exp(-t / tau))
-    fallback_gate: bool = False          # with residual: learnt trust, else the last pose
+    head: HeadConfig = HeadConfig()      # input treatment and output head (models/base.py)
     # Another body (a benchmark's native joint set, e.g. benchmarks/cmu_benchmark.py):
     # its joint count and the joint indices of trunk, left arm, right arm, left leg,
     # right leg in that order.  () = the standard body's skeleton.LIMBS.
@@ -92,15 +80,7 @@ class HTE(TemporalEncoder):
 
     def __init__(self, config: HTEConfig):
         super().__init__(config.input_frames, config.output_frames, config.bottleneck_units,
-                         config.upper_units, config.residual, config.input_dropout,
-                         config.num_joints, config.input_scale, config.activation,
-                         config.relative_input, residual_gate=config.residual_gate,
-                         output_dct_coefficients=config.output_dct_coefficients,
-                         relative_anchor=config.relative_anchor,
-                         anchor_scale=config.anchor_scale,
-                         velocity_residual=config.velocity_residual,
-                         velocity_damping_frames=config.velocity_damping_frames,
-                         fallback_gate=config.fallback_gate)
+                         config.upper_units, config.head, config.num_joints)
         assert sorted(_LIMB_ORDER) == sorted(skeleton.LIMB_NAMES), \
             f'H-TE expects limbs {_LIMB_ORDER}, skeleton has {skeleton.LIMB_NAMES}'
         self.config = config
@@ -114,7 +94,7 @@ class HTE(TemporalEncoder):
         self.nodes = GroupedLinear(2, 2 * config.limb_units, config.node_units)
         self.body = nn.Linear(config.limb_units + 2 * config.node_units, config.body_units)
         self.bottleneck = nn.Linear(config.body_units, config.bottleneck_units)
-        self.init_weights(config.init)
+        self.init_weights()
 
     def encode(self, x: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Encode (B, T_in, 24, 3) up the body's hierarchy into the bottleneck."""

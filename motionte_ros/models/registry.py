@@ -12,11 +12,22 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Every model by name: the one place that maps a name to a class and its config."""
+"""
+Every model by name: the one place that maps a name to a class and its config.
 
+A temporal encoder's config holds its shared part as one `HeadConfig`
+(models/base.py); config dicts, YAML `model_config` sections and checkpoints
+hold the head's keys flat beside the encoder's own (`velocity_residual: true`
+next to `joint_units: 20`), as every checkpoint written before `HeadConfig`
+existed does.  `make_config` reads that flat form (or a nested `head`) into
+the new shape and `config_dict` writes it back, so the two round-trip.
+"""
+
+import dataclasses
 from typing import Any, Dict, Mapping, Tuple, Type
 
 from motionte_ros.config import from_dict, to_dict
+from motionte_ros.models.base import flatten_head, HEAD_FIELDS, nest_head
 from motionte_ros.models.baselines import BaselineConfig, ConstantVelocity, ZeroVelocity
 from motionte_ros.models.c_te import CTE, CTEConfig
 from motionte_ros.models.gru import GRUConfig, ResidualGRU
@@ -48,9 +59,21 @@ def config_class(name: str) -> type:
     return MODELS[name][1]
 
 
+def _has_head(cls: type) -> bool:
+    return any(f.name == 'head' for f in dataclasses.fields(cls))
+
+
 def make_config(name: str, values: Mapping[str, Any] = None):
     """Build the frozen config of model `name` from a dict (unknown keys are an error)."""
-    return from_dict(config_class(name), dict(values or {}), where=f'model {name}')
+    cls, where = config_class(name), f'model {name}'
+    values = dict(values or {})
+    if not _has_head(cls):
+        return from_dict(cls, values, where=where)
+    known = ({f.name for f in dataclasses.fields(cls)} - {'head'}) | set(HEAD_FIELDS)
+    unknown = sorted(set(values) - known - {'head'})
+    if unknown:
+        raise ValueError(f'{where}: unknown keys {unknown}; expected some of {sorted(known)}')
+    return from_dict(cls, nest_head(values, where), where=where)
 
 
 def build(name: str, config: Mapping[str, Any] = None) -> nn.Module:
@@ -60,8 +83,8 @@ def build(name: str, config: Mapping[str, Any] = None) -> nn.Module:
 
 
 def config_dict(model: nn.Module) -> Dict[str, Any]:
-    """Return the plain-dict config a model was built from."""
-    return to_dict(model.config)
+    """Return the plain-dict config a model was built from, head keys flat (as files hold it)."""
+    return flatten_head(to_dict(model.config))
 
 
 def name_of(model: nn.Module) -> str:
