@@ -98,13 +98,17 @@ class _Graph:
         for n in nodes:
             self.node.create_subscription(MotionForecast, f'/{n}/forecast',
                                           self.forecasts[n].append, RELIABLE)
-        self.diagnostics = []
-        self.node.create_subscription(DiagnosticArray, '/diagnostics',
-                                      self.diagnostics.append, RELIABLE)
+        self.diagnostics, self.diagnostics_received_s = [], []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._diagnostics,
+                                      RELIABLE)
+
+    def _diagnostics(self, msg):
+        self.diagnostics.append(msg)
+        self.diagnostics_received_s.append(time.monotonic())
 
     def wait_for_nodes(self, count):
         assert spin_until(self.executor, lambda: self.pub.get_subscription_count() >= count,
-                          60.0), 'the predictor nodes never subscribed'
+                          180.0), 'the predictor nodes never subscribed'  # a loaded host: minutes
         time.sleep(0.3)
 
     def now_ns(self):
@@ -119,6 +123,11 @@ class _Graph:
     def statuses(self, node, name):
         """Return every status `node: name` received, oldest first."""
         return [s for a in self.diagnostics for s in a.status if s.name == f'{node}: {name}']
+
+    def received(self, node, name):
+        """Return (monotonic receipt time, status) of every `node: name` status, oldest first."""
+        return [(t, s) for t, a in zip(self.diagnostics_received_s, self.diagnostics)
+                for s in a.status if s.name == f'{node}: {name}']
 
     def wait_status(self, node, name, condition, timeout_s):
         """Spin until the newest `node: name` status satisfies `condition`; return it."""
@@ -172,13 +181,16 @@ def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input
         last = int(stamps[-1])
         assert spin_until(graph.executor, lambda: {
             (m.body_id, conv.time_to_ns(m.header.stamp)) for m in graph.forecasts['framed']
-        } >= {('upright', last), ('kinect', last)}, 30.0), framed_log.read_text()
+        } >= {('upright', last), ('kinect', last)}, 60.0), framed_log.read_text()
 
         by_body = {}
         for m in graph.forecasts['framed']:
             by_body.setdefault(m.body_id, {})[conv.time_to_ns(m.header.stamp)] = m
+        # Stamps forecast for both bodies.  A loaded node forecasts a body once for the
+        # frames queued behind each other (192 of 300 at load 15, about 290 idle), so the
+        # count is not the check: the forecasts compared are.
         common = sorted(set(by_body['upright']) & set(by_body['kinect']))
-        assert len(common) > 200, len(common)
+        assert len(common) >= 20 and common[-1] == last, len(common)
         worst_m = 0.0
         for stamp in common:
             a = conv.forecast_from_msg(by_body['upright'][stamp])
@@ -191,16 +203,16 @@ def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input
         # /diagnostics is periodic, so the newest status may predate the last drop: wait for
         # 6, then one status more, which still says 6.
         graph.wait_status('framed', 'predictor',
-                          lambda s: _values(s).get('drop/no_transform') == '6', 10.0)
+                          lambda s: _values(s).get('drop/no_transform') == '6', 60.0)
         seen = len(graph.statuses('framed', 'predictor'))
         assert spin_until(graph.executor,
-                          lambda: len(graph.statuses('framed', 'predictor')) > seen, 10.0)
+                          lambda: len(graph.statuses('framed', 'predictor')) > seen, 60.0)
         assert _values(graph.statuses('framed', 'predictor')[-1])['drop/no_transform'] == '6'
         assert 'no_transform' in framed_log.read_text()
 
         # Without the transform the camera body is 90 deg off and reported.
         diag = graph.wait_status('plain', 'predictor',
-                                 lambda s: 'not upright' in s.message, 10.0)
+                                 lambda s: 'not upright' in s.message, 60.0)
         assert _level(diag) == 1 and "'kinect'" in diag.message and 'fixed_frame' in diag.message
         assert _values(diag)['bodies_not_upright'] == '1'
         assert 'up_axis' in plain_log.read_text() and 'fixed_frame' in plain_log.read_text()
@@ -213,48 +225,74 @@ def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input
 
 def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
         tmp_path, model_path):
+    """
+    WARN for recent drops, OK once the window has passed, STALE, ERROR for another type.
+
+    Nothing here depends on how busy the host is: every status is waited for
+    with a generous timeout (the wait ends when it comes); the frames are
+    stamped at least one period apart, however late the publisher runs (a
+    burst of late frames is not `too_frequent`); staleness and the forecast
+    delay have bounds a loaded host stays inside; and the input rate is
+    compared with the rate this test really published over the same seconds.
+    """
     log = tmp_path / 'node.log'
-    params = ('diagnostics_window_s:=2.0', 'stale_timeout_s:=1.0', 'input_rate_min_hz:=50.0',
-              'input_rate_max_hz:=70.0')
-    motion = _cmu_motion(600)
+    params = ('diagnostics_window_s:=2.0', 'stale_timeout_s:=3.0', 'input_rate_min_hz:=20.0',
+              'input_rate_max_hz:=120.0', 'max_forecast_delay_s:=5.0')
+    motion = _cmu_motion(900)
+    published_s = []  # monotonic time of every frame published
+    stamps = [0]
     with node_process(_args(model_path, *params), log), ros_context() as context:
         graph = _Graph(context)
         graph.wait_for_nodes(1)
 
         def stream(first, count):
-            """Publish frames first.. of the walk at 60 Hz, stamped 50 ms before now."""
+            """Publish frames first.. of the walk at 60 Hz, stamped about 50 ms before now."""
             t0 = time.monotonic()
             for i in range(first, first + count):
                 pose = motion[i].copy()
                 if 60 <= i < 64:  # the pelvis occluded for four frames
                     pose[skeleton.JOINT_INDEX['pelvis']] = np.nan
-                graph.pub.publish(conv.skeleton_to_msg(graph.now_ns() - 5 * 10 ** 7,
-                                                       'world', 'walker', NAMES, pose))
+                stamps.append(max(stamps[-1] + PERIOD_NS, graph.now_ns() - 5 * 10 ** 7))
+                graph.pub.publish(conv.skeleton_to_msg(stamps[-1], 'world', 'walker', NAMES,
+                                                       pose))
+                published_s.append(time.monotonic())
                 graph.spin(t0 + (i - first + 1) / 60 - time.monotonic())
 
         stream(0, 120)
         warn = graph.wait_status('motion_predictor', 'predictor',
-                                 lambda s: 'root_missing' in s.message, 5.0)
+                                 lambda s: 'root_missing' in s.message, 60.0)
         assert _level(warn) == 1 and 'frames dropped in the last 2 s' in warn.message
-        # Streaming on cleanly: the level is OK again once the window has passed.
-        stream(120, 240)
-        ok = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 0, 5.0)
+        # Streaming on cleanly for 7 s: the level is OK again once the window has passed.
+        second_s = time.monotonic()
+        stream(120, 420)
+        end_s = time.monotonic()
+        ok = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 0 and int(
+            _values(s)['frames_accepted']) == len(published_s) - 4, 60.0)  # none lost
         assert int(_values(ok)['drop/root_missing']) == 4  # the total is still reported
         assert _values(ok)['frames_dropped_recent'] == '0'
-        rate = graph.statuses('motion_predictor', 'input rate')[-1]
-        assert _level(rate) == 0, rate.message
-        assert 50 * 0.9 < float(_values(rate)['walker (Hz)']) < 70 * 1.1
-        stamps = graph.statuses('motion_predictor', 'forecast stamps')[-1]
-        assert _level(stamps) == 0, stamps.message
+        # The input rate of a status whose 5 s window lies in the second stream, against
+        # what this test published in the 5 s before that status arrived.
+        rates = [(t, s) for t, s in graph.received('motion_predictor', 'input rate')
+                 if second_s + 5.5 < t <= end_s]
+        assert rates, 'no input rate status during the second stream'
+        received_s, rate = rates[-1]
+        published_hz = sum(received_s - 5.0 < t <= received_s for t in published_s) / 5.0
+        measured_hz = float(_values(rate)['walker (Hz)'])
+        assert abs(measured_hz - published_hz) < 0.3 * published_hz, (measured_hz, published_hz)
+        assert (_level(rate) == 0) == (20 * 0.9 <= measured_hz <= 120 * 1.1), rate.message
+        stamp_statuses = [s for t, s in graph.received('motion_predictor', 'forecast stamps')
+                          if second_s + 1.5 < t <= end_s]
+        assert stamp_statuses and all(_level(s) == 0 for s in stamp_statuses), \
+            [s.message for s in stamp_statuses]
         # No input for stale_timeout_s: STALE.
         stale = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 3,
-                                  5.0)
+                                  60.0)
         assert 'no input for' in stale.message
         # Another node's type on the input topic, and no Skeleton publisher left: ERROR.
         graph.node.destroy_publisher(graph.pub)
         wrong = graph.node.create_publisher(PoseArray, TOPIC, RELIABLE)
         error = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 2,
-                                  10.0)
+                                  60.0)
         assert 'another type' in error.message and 'no input for' in error.message
         assert 'frames_test (geometry_msgs/msg/PoseArray)' in error.message
         assert 'wrong_input_type' in log.read_text()
@@ -312,7 +350,7 @@ def test_tf2_source_forecasts_camera_input_in_the_fixed_frame(tmp_path, model_pa
         got = graph.forecasts['motion_predictor']
         assert spin_until(graph.executor, lambda: {
             (m.body_id, conv.time_to_ns(m.header.stamp)) for m in got
-        } >= {('upright', last), ('kinect', last)}, 30.0), log.read_text()
+        } >= {('upright', last), ('kinect', last)}, 60.0), log.read_text()
         a, b = (conv.forecast_from_msg(next(m for m in got if m.body_id == body
                                             and conv.time_to_ns(m.header.stamp) == last))
                 for body in ('upright', 'kinect'))

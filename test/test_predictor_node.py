@@ -82,8 +82,11 @@ class _Graph:
             self.node.create_subscription(msg_type, topic, self.got[msg_type].append, RELIABLE)
 
     def wait_for_node(self):
-        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0, 30.0), \
-            'the predictor node never subscribed'
+        """Wait until the node subscribes and its outputs reach this node (loaded: minutes)."""
+        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0
+                          and self.node.count_publishers('/motion_predictor/forecast') > 0
+                          and self.got[DiagnosticArray], 180.0), \
+            'the predictor node never subscribed, or its outputs never reached this node'
         time.sleep(0.2)  # let its publishers match ours
 
     def publish(self, msg):
@@ -170,13 +173,13 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         def last_features():
             return [m for m in graph.got[MotionFeatures] if m.body_id == 'clean'
                     and conv.time_to_ns(m.header.stamp) == stamps[-1]]
-        assert spin_until(graph.executor, last_features, 5.0)
+        assert spin_until(graph.executor, last_features, 60.0)
         assert last_features()[0].layer == 'bottleneck'
         np.testing.assert_allclose(conv.features_from_msg(last_features()[0])[3],
                                    expected.features['bottleneck'], atol=1e-5)
         assert spin_until(graph.executor, lambda: any(
             conv.time_to_ns(m.header.stamp) == stamps[-1] for m in graph.got[ActionEstimate]
-            if m.body_id == 'clean'), 5.0)
+            if m.body_id == 'clean'), 60.0)
         actions = [m for m in graph.got[ActionEstimate] if m.body_id == 'clean']
         unknown = loaded.classifier.config.unknown_label
         assert tuple(actions[-1].labels) == loaded.class_names + (unknown,)
@@ -195,13 +198,13 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         # The stale body's markers are deleted, and the drops show in /diagnostics.
         assert spin_until(graph.executor, lambda: any(
             m.ns == 'motionte/clean' and m.action == Marker.DELETE
-            for a in graph.got[MarkerArray] for m in a.markers), 10.0)
+            for a in graph.got[MarkerArray] for m in a.markers), 60.0)
 
         def diagnostics():
             arrays = graph.got[DiagnosticArray]
             return {kv.key: kv.value for kv in arrays[-1].status[0].values} if arrays else {}
         assert spin_until(graph.executor,
-                          lambda: int(diagnostics().get('forecasts', 0)) >= 104, 10.0)
+                          lambda: int(diagnostics().get('forecasts', 0)) >= 104, 60.0)
         values = diagnostics()
         for key, count in (('drop/empty', 1), ('drop/root_missing', 1),
                            ('drop/length_mismatch', 2), ('drop/duplicate_joint_names', 1),
