@@ -46,6 +46,7 @@ from typing import Dict, List, Sequence
 from motionte_ros import cpu, metrics
 from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
+from motionte_ros.data.dataset import add_data_arguments, data_arguments
 from motionte_ros.models import checkpoint
 from motionte_ros.models.uncertainty import interval_multipliers
 from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
@@ -266,8 +267,7 @@ def main(argv=None) -> int:
                         help='... with each of these band-term gains')
     parser.add_argument('--sigma-factors', type=float, nargs='*', default=[1.0],
                         help='stored sigma multiplied by each before scoring')
-    parser.add_argument('--data', metavar='DIR', default='',
-                        help='data root holding cmu/INDEX.tsv (default: ../shared/data)')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--max-seconds', type=float, default=0.0,
                         help='replay at most this much of each recording (0: all)')
     parser.add_argument('--json', help='write the results here')
@@ -276,7 +276,7 @@ def main(argv=None) -> int:
     ckpt = checkpoint.load(args.checkpoint)
     result = run(ckpt, args.split, args.samples, args.stride_frames, args.gains_per_s,
                  args.horizon_gains_per_s, args.sigma_factors,
-                 data={'data_root': args.data} if args.data else None,
+                 data=data_arguments({}, args),
                  max_seconds=args.max_seconds)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))

@@ -32,7 +32,8 @@ import time
 
 from motionte_ros.config import from_dict, load_yaml, to_dict
 from motionte_ros.data import bvh
-from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root, SPLITS
+from motionte_ros.data.dataset import add_data_arguments, build_dataset, data_arguments
+from motionte_ros.data.dataset import DataConfig, resolve_data_root, SPLITS
 from motionte_ros.data.readers import read_recording
 import numpy as np
 
@@ -78,9 +79,11 @@ def main(argv=None) -> int:
     """Run the benchmark and print a table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--config', default='', help='DataConfig YAML (default: defaults)')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--json', default='', metavar='PATH', help='write the results as JSON')
     args = parser.parse_args(argv)
     config = load_yaml(DataConfig, args.config) if args.config else from_dict(DataConfig, {})
+    config = from_dict(DataConfig, data_arguments(to_dict(config), args), where='data')
     cmu = resolve_data_root(config) / 'cmu'
     if not (cmu / 'INDEX.tsv').is_file():
         print(f'no CMU data at {cmu}', file=sys.stderr)

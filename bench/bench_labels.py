@@ -45,6 +45,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 from motionte_ros import cpu
 from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
+from motionte_ros.data.dataset import add_data_arguments, data_arguments
 from motionte_ros.models import checkpoint
 from motionte_ros.online.label_filter import decide, evidence, LabelFilter, LabelFilterConfig
 from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
@@ -275,8 +276,7 @@ def main(argv=None) -> int:
                         default=LabelFilterConfig.evidence_interval_s)
     parser.add_argument('--segment-s', type=float, default=5.0,
                         help='seconds of each recording in a two-action clip')
-    parser.add_argument('--data', metavar='DIR', default='',
-                        help='data root holding cmu/INDEX.tsv (default: ../shared/data)')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--max-seconds', type=float, default=0.0,
                         help='replay at most this much of each recording (0: all)')
     parser.add_argument('--sweep-rates-hz', type=float, nargs='*', default=[],
@@ -296,7 +296,7 @@ def main(argv=None) -> int:
              for i in args.sweep_intervals_s for h in args.sweep_hysteresis]
     result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
                                                      args.evidence_interval_s, args.hysteresis),
-                 args.segment_s, data={'data_root': args.data} if args.data else None,
+                 args.segment_s, data=data_arguments({}, args),
                  max_seconds=args.max_seconds, sweep=sweep)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))

@@ -42,7 +42,9 @@ from typing import Dict, List
 
 from motionte_ros import cpu, metrics
 from motionte_ros.body import skeleton
-from motionte_ros.data.dataset import DataConfig, resolve_data_root
+from motionte_ros.config import from_dict
+from motionte_ros.data.dataset import add_data_arguments, data_arguments, DataConfig
+from motionte_ros.data.dataset import resolve_data_root
 from motionte_ros.data.preprocess import normalize, resample
 from motionte_ros.data.readers import read_recording
 from motionte_ros.models import checkpoint
@@ -183,14 +185,14 @@ def main(argv=None) -> int:
     """Run both experiments; print tables and optionally write JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--model', required=True, help='trained checkpoint (.pt)')
-    parser.add_argument('--data', default='', help='data root (default: ../shared/data)')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--stride', type=int, default=10, help='frames between forecasts')
     parser.add_argument('--starts', type=int, default=20, help='warm-up starts per trial')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(1)
     loaded = checkpoint.load(args.model)
-    config = DataConfig(data_root=args.data)
+    config = from_dict(DataConfig, data_arguments({}, args), where='data')
     paths = test_trials(resolve_data_root(config), config)
     if not paths:
         print(f'no test trials under {resolve_data_root(config)}', file=sys.stderr)

@@ -15,7 +15,8 @@
 """
 The up-axis check on real motion: how far from +Z upright people's torsos go.
 
-Replays every AMC trial under `--data` (default ../shared/data/cmu/asfamc)
+Replays every AMC trial of the data root's cmu/asfamc (`--data`, as `motionte
+evaluate` takes it; default ../shared/data), or only those of `--test-subjects`,
 through frames.UpAxisMonitor at its own rate, as the node does, and reports
 per trial the largest angle of the 0.5-s mean pelvis -> neck direction from
 +Z, the longest time above `--max-angle-deg` and whether the check fired
@@ -27,11 +28,12 @@ import json
 from pathlib import Path
 import sys
 
+from motionte_ros.config import from_dict
+from motionte_ros.data.dataset import add_data_arguments, data_arguments, DataConfig
+from motionte_ros.data.dataset import resolve_data_root
 from motionte_ros.data.readers import read_recording
 from motionte_ros.online.frames import UpAxisConfig, UpAxisMonitor
 import numpy as np
-
-DEFAULT_DATA = Path(__file__).resolve().parents[2] / 'shared' / 'data' / 'cmu' / 'asfamc'
 
 
 def measure(path: Path, config: UpAxisConfig) -> dict:
@@ -57,16 +59,18 @@ def measure(path: Path, config: UpAxisConfig) -> dict:
 def main(argv=None) -> int:
     """Measure every trial, print the table, write --json."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--data', type=Path, default=DEFAULT_DATA,
-                        help='folder searched for *.amc (each with its subject .asf)')
+    add_data_arguments(parser)  # --data, --test-subjects (default here: every subject)
     parser.add_argument('--max-angle-deg', type=float, default=UpAxisConfig.max_angle_deg)
     parser.add_argument('--min-duration-s', type=float, default=UpAxisConfig.min_duration_s)
     parser.add_argument('--json', type=Path, help='write the rows here')
     args = parser.parse_args(argv)
     config = UpAxisConfig(max_angle_deg=args.max_angle_deg, min_duration_s=args.min_duration_s)
-    paths = sorted(args.data.rglob('*.amc'))
+    data = data_arguments({}, args)
+    asfamc = resolve_data_root(from_dict(DataConfig, data, where='data')) / 'cmu' / 'asfamc'
+    paths = sorted(p for p in asfamc.glob('*/*.amc')
+                   if not args.test_subjects or p.parent.name in data['test_subjects'])
     if not paths:
-        print(f'up_axis_angles: no *.amc under {args.data}; set --data', file=sys.stderr)
+        print(f'up_axis_angles: no *.amc under {asfamc}; set --data', file=sys.stderr)
         return 1
     rows, skipped = [], []
     for path in paths:

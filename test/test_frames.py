@@ -129,7 +129,7 @@ def test_the_up_axis_bench_runs_on_the_fixture_and_writes_json(tmp_path):
     import sys
     bench = Path(__file__).resolve().parents[1] / 'bench' / 'up_axis_angles.py'
     out = tmp_path / 'up.json'
-    done = subprocess.run([sys.executable, str(bench), '--data', str(FIXTURES / 'asfamc'),
+    done = subprocess.run([sys.executable, str(bench), '--data', str(FIXTURES.parent),
                            '--json', str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert '| 07_03.amc | walk |' in done.stdout

@@ -31,7 +31,7 @@ import os
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 from motionte_ros import paths
 from motionte_ros.config import to_dict
@@ -122,6 +122,37 @@ def resolve_data_root(config: DataConfig) -> Path:
     if (root / cmu_index.INDEX_FILE).is_file() and not (root / 'cmu').is_dir():
         return root.parent
     return root
+
+
+def add_data_arguments(parser) -> None:
+    """Add `--data DIR` and `--test-subjects S ...` to a parser (data_arguments reads them)."""
+    parser.add_argument('--data', metavar='DIR',
+                        help="data root holding cmu/INDEX.tsv (default: the config's "
+                             'data_root, else $MOTIONTE_DATA, else ../shared/data)')
+    parser.add_argument('--test-subjects', nargs='+', metavar='SUBJECT',
+                        help="the test split's subjects, e.g. 16 17 (default: the config's "
+                             'test_subjects)')
+
+
+def data_arguments(data: Mapping[str, Any], args) -> Dict[str, Any]:
+    """
+    Return the DataConfig fields `data` with `--data` and `--test-subjects` applied.
+
+    A subject made a test subject is no longer a validation subject
+    (DataConfig rejects the overlap).  A `--data` that is no folder raises
+    FileNotFoundError naming it.
+    """
+    data = dict(data)
+    if getattr(args, 'data', None):
+        if not Path(args.data).is_dir():
+            raise FileNotFoundError(f'--data {args.data}: no such folder')
+        data['data_root'] = str(args.data)
+    if getattr(args, 'test_subjects', None):
+        test = tuple(str(s) for s in args.test_subjects)
+        data['test_subjects'] = test
+        val = data.get('val_subjects', DataConfig.val_subjects)
+        data['val_subjects'] = tuple(s for s in val if s not in test)
+    return data
 
 
 def resolve_cache_dir(config: DataConfig) -> Path:

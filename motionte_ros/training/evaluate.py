@@ -314,11 +314,8 @@ def main(argv=None) -> int:
     parser.add_argument('--json', help='write the results to this JSON file')
     parser.add_argument('--png', help='write the error-against-horizon figure here')
     parser.add_argument('--windows-per-action', type=int, help='override the config')
-    parser.add_argument('--data', metavar='DIR',
-                        help="data root holding cmu/INDEX.tsv (default: the config's "
-                             'data_root, else $MOTIONTE_DATA, else ../shared/data)')
-    parser.add_argument('--test-subjects', nargs='+', metavar='SUBJECT',
-                        help="subjects scored, e.g. 16 17 (default: the config's test_subjects)")
+    from motionte_ros.data.dataset import add_data_arguments
+    add_data_arguments(parser)  # --data, --test-subjects: shared with the bench scripts
     parser.add_argument('--set', choices=EVAL_SETS, dest='eval_set',
                         help="'test' (default): the split by action; 'everyday': its "
                              "'other' trials and its trials slowed down")
@@ -347,18 +344,8 @@ def with_overrides(config: EvalConfig, args) -> EvalConfig:
     for key in ('eval_set', 'split'):
         if getattr(args, key, None) is not None:
             values[key] = getattr(args, key)
-    if args.data:
-        if not Path(args.data).is_dir():
-            raise FileNotFoundError(f'--data {args.data}: no such folder')
-        data['data_root'] = args.data
-    if args.test_subjects:
-        test = tuple(args.test_subjects)
-        data['test_subjects'] = test
-        # A subject scored is never also validation (DataConfig rejects the overlap).
-        from motionte_ros.data.dataset import DataConfig
-        val = data.get('val_subjects', DataConfig.val_subjects)
-        data['val_subjects'] = tuple(s for s in val if s not in test)
-    values['data'] = data
+    from motionte_ros.data.dataset import data_arguments
+    values['data'] = data_arguments(data, args)
     return from_dict(EvalConfig, values)
 
 
