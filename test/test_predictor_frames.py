@@ -283,7 +283,13 @@ def test_transform_message_reads_as_the_static_transform():
 
 @pytest.mark.skipif(importlib.util.find_spec('tf2_ros') is None, reason=TF2_REASON)
 def test_tf2_source_forecasts_camera_input_in_the_fixed_frame(tmp_path, model_path):
-    """With tf2: the camera's transform comes from /tf_static, not from parameters."""
+    """
+    With tf2: the camera's transform comes from /tf_static, not from parameters.
+
+    A body in a frame tf2 cannot transform ('nowhere') beside them delays
+    neither (lookups never wait in the input callback); each of its frames is
+    a counted no_transform drop and every other frame is accepted.
+    """
     import tf2_ros
     motion = _cmu_motion(120)
     log = tmp_path / 'node.log'
@@ -307,9 +313,13 @@ def test_tf2_source_forecasts_camera_input_in_the_fixed_frame(tmp_path, model_pa
             graph.pub.publish(conv.skeleton_to_msg(stamp, 'world', 'upright', NAMES, pose))
             graph.pub.publish(conv.skeleton_to_msg(stamp, CAMERA, 'kinect', NAMES,
                                                    _in_camera(pose)))
+            graph.pub.publish(conv.skeleton_to_msg(stamp, 'nowhere', 'lost', NAMES, pose))
             graph.spin(1 / 60)
         last = start + (len(motion) - 1) * PERIOD_NS
         got = graph.forecasts['motion_predictor']
+        graph.wait_status('motion_predictor', 'predictor', lambda s: (
+            _values(s).get('frames_accepted'), _values(s).get('drop/no_transform'))
+            == (str(2 * len(motion)), str(len(motion))), 10.0)
         assert spin_until(graph.executor, lambda: {
             (m.body_id, conv.time_to_ns(m.header.stamp)) for m in got
         } >= {('upright', last), ('kinect', last)}, 30.0), log.read_text()

@@ -92,6 +92,9 @@ class TransformSource:
         """Return the transform of `source_frame` into `target_frame` at `stamp_ns`, or None."""
         raise NotImplementedError
 
+    def close(self) -> None:
+        """Stop what the source runs (a tf2 listener's thread); nothing for the others."""
+
 
 class StaticTransform(TransformSource):
     """One fixed transform given as parameters (a fixed camera); works without tf2."""

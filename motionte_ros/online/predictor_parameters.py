@@ -153,8 +153,8 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         'parent frame, unit quaternion x y z w', low=-1.0, high=1.0, min_length=4,
         max_length=4),
     'transform_timeout_s': ParameterSpec(
-        0.05, "tf2: how long a lookup at a frame's stamp may wait; a frame without a "
-        'transform is dropped (no_transform)', low=0.0, high=1.0),
+        0.05, 'tf2: how long a frame may wait (held off the input callback) for its '
+        'transform at its stamp; then it is dropped (no_transform)', low=0.0, high=1.0),
     # Diagnostics (docs/predictor.md, Diagnostics).
     'diagnostics_window_s': ParameterSpec(
         10.0, 'the recent window that drop levels are computed from', low=1.0, high=600.0),

@@ -51,6 +51,7 @@ from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, Pred
                                            RESET_REASONS)
 from motionte_ros.online.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
                                                       ParameterSpec, validate_parameter)
+from motionte_ros.online.transform_queue import TransformQueue, TransformQueueConfig
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import run_node
 import numpy as np
@@ -196,6 +197,7 @@ class PredictorNode(LifecycleNode):
             joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         self._transforms = self._transform_source(p)
+        self._transform_queue = self._make_transform_queue(p)
         self._up_axis = UpAxisMonitor()
         self._health = diagnostics.PredictorHealth(_health_config(p), time.monotonic())
         out_qos = _qos(p['output_qos'], p['qos_depth'])
@@ -288,6 +290,10 @@ class PredictorNode(LifecycleNode):
         if self._predict_timer is not None:
             self.destroy_timer(self._predict_timer)
             self._predict_timer = None
+        queue = getattr(self, '_transform_queue', None)
+        if queue is not None and queue.held():  # frames still waiting for tf: counted
+            for _, reason in queue.clear():
+                self._node_drops[reason] += 1
 
     def _release(self):
         """Stop inference, destroy the output publishers and drop the model (idempotent)."""
@@ -300,7 +306,10 @@ class PredictorNode(LifecycleNode):
         self.checkpoint = None
         self.predictor = None
         self._params = None
-        self._transforms = None  # a tf2 listener stops with it
+        transforms, self._transforms, self._transform_queue = (
+            getattr(self, '_transforms', None), None, None)
+        if transforms is not None:
+            transforms.close()  # a tf2 listener's thread and node
 
     def destroy_node(self):
         """Release the model and the node's entities."""
@@ -362,11 +371,9 @@ class PredictorNode(LifecycleNode):
         while msgs:
             arrival_ns = time.perf_counter_ns()
             self._health.input_message(time.monotonic())
-            touched = []
-            for queued in msgs:
-                for frame in self._frames_of(queued):
-                    if self._ingest(frame, arrival_ns):
-                        touched.append(frame.body_id)
+            frames = [(frame, arrival_ns) for queued in msgs
+                      for frame in self._frames_of(queued)]
+            touched = self._ingest_all(self._to_fixed_frame(frames))
             if touched and self._params['infer_on_input']:
                 outputs = self.predictor.step(self._now_ns(), touched)
                 self._publish_forecasts(outputs)
@@ -396,10 +403,11 @@ class PredictorNode(LifecycleNode):
             msgs.append(taken[0])
         return msgs
 
+    def _ingest_all(self, frames: list) -> list:
+        """Ingest (frame, arrival_ns) pairs; return the ids of the bodies that took one."""
+        return [frame.body_id for frame, arrival_ns in frames if self._ingest(frame, arrival_ns)]
+
     def _ingest(self, frame: conv.SkeletonFrame, arrival_ns: int) -> bool:
-        frame = self._to_fixed_frame(frame)
-        if frame is None:
-            return False
         evicted = self.predictor.counts['evicted']
         verdict = self.predictor.add_frame(
             frame.body_id, frame.stamp_ns, frame.frame_id, frame.joint_names,
@@ -422,7 +430,7 @@ class PredictorNode(LifecycleNode):
             return None
         if not p['static_transform_child']:
             from motionte_ros.ros.tf2_source import Tf2Source
-            return Tf2Source(self, p['transform_timeout_s'])
+            return Tf2Source(self)
         parent = p['static_transform_parent'] or p['fixed_frame']
         if parent != p['fixed_frame']:
             raise ValueError(f'static_transform_parent {parent!r} must be empty or equal '
@@ -434,20 +442,47 @@ class PredictorNode(LifecycleNode):
         except ValueError as e:
             raise ValueError(f'static_transform_*: {e}') from None
 
-    def _to_fixed_frame(self, frame: conv.SkeletonFrame):
-        """Return `frame` in fixed_frame at its stamp; None (a counted drop) if impossible."""
+    def _make_transform_queue(self, p: dict):
+        """Return the queue of frames waiting for tf (None: no fixed_frame)."""
+        if self._transforms is None:
+            return None
+        # A static transform never appears later: a frame it cannot map is dropped at once.
+        wait_s = 0.0 if p['static_transform_child'] else p['transform_timeout_s']
+        return TransformQueue(TransformQueueConfig(max_wait_s=wait_s), self._transformed,
+                              lambda frame: frame.body_id)
+
+    def _transformed(self, frame: conv.SkeletonFrame):
+        """Return `frame` in fixed_frame at its stamp if the transform is there now, else None."""
         fixed = self._params['fixed_frame']
-        if not fixed or frame.frame_id == fixed:
+        if frame.frame_id == fixed:
             return frame
         transform = self._transforms.lookup(fixed, frame.frame_id, frame.stamp_ns)
         if transform is None:
-            self._node_drops['no_transform'] += 1
-            self._warn('no_transform', frame.body_id, detail=(
-                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
-                f'its stamp; {self._frame_hint()}'))
             return None
         return dataclasses.replace(frame, frame_id=fixed,
                                    positions_m=transform.apply(frame.positions_m))
+
+    def _to_fixed_frame(self, frames: list) -> list:
+        """
+        Return (frame, arrival_ns) pairs in fixed_frame: `frames` and held ones now mapped.
+
+        Never waits: a frame without its transform yet waits in the transform
+        queue (tf2) and comes out on a later call; one that waited
+        transform_timeout_s, or finds its body's queue full, is a counted drop.
+        """
+        if self._transform_queue is None:
+            return frames
+        result = self._transform_queue.process(frames, time.perf_counter_ns())
+        self._count_transform_drops(result.dropped)
+        return result.ready
+
+    def _count_transform_drops(self, dropped: list):
+        fixed = self._params['fixed_frame']
+        for frame, reason in dropped:
+            self._node_drops[reason] += 1
+            self._warn(reason, frame.body_id, detail=(
+                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
+                f'its stamp within transform_timeout_s; {self._frame_hint()}'))
 
     def _frame_hint(self) -> str:
         """Return what to set when input is in the wrong frame."""
@@ -508,6 +543,12 @@ class PredictorNode(LifecycleNode):
     def _on_timer(self):
         if self._input_sub is None:  # deactivated while this tick was due
             return
+        if self._transform_queue is not None and self._transform_queue.held():
+            touched = self._ingest_all(self._to_fixed_frame([]))  # tf arrived, or waited out
+            if touched and self._params['infer_on_input']:
+                outputs = self.predictor.step(self._now_ns(), touched)
+                self._publish_forecasts(outputs)
+                self._publish_side_outputs(outputs)
         if not self._params['infer_on_input']:
             outputs = self.predictor.step(self._now_ns())
             self._publish_forecasts(outputs)
