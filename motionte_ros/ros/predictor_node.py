@@ -53,7 +53,7 @@ from motionte_ros.online.predictor_parameters import (mapping_spec, names_of, PA
                                                       ParameterSpec, validate_parameter)
 from motionte_ros.online.transform_queue import TransformQueue, TransformQueueConfig
 from motionte_ros.ros import conversions as conv
-from motionte_ros.ros.spin import run_node
+from motionte_ros.ros.spin import request_stop, run_node
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
@@ -266,7 +266,7 @@ class PredictorNode(LifecycleNode):
         """Release everything and end the process shortly after (status 0)."""
         self._release()
         self.get_logger().info('finalized: exiting')
-        self.create_timer(EXIT_DELAY_S, lambda: self.context.try_shutdown())
+        self.create_timer(EXIT_DELAY_S, request_stop)  # run_node's loop ends, then exit 0
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state) -> TransitionCallbackReturn:
@@ -361,7 +361,9 @@ class PredictorNode(LifecycleNode):
         features and actions of all of them follow the last forecast (markers:
         the timer).
         """
-        if self._input_sub is not None:  # a message taken just before deactivate
+        # Not after a deactivate (a message taken just before it), nor once the
+        # context is shutting down (what it would publish could not go out).
+        if self._input_sub is not None and self.context.ok():
             self._handle_input([msg] + self._take_queued(MAX_DRAIN - 1))
 
     def _handle_input(self, msgs: list):
@@ -541,7 +543,7 @@ class PredictorNode(LifecycleNode):
     # ------------------------------------------------------------- output
 
     def _on_timer(self):
-        if self._input_sub is None:  # deactivated while this tick was due
+        if self._input_sub is None or not self.context.ok():  # deactivated, or stopping
             return
         if self._transform_queue is not None and self._transform_queue.held():
             touched = self._ingest_all(self._to_fixed_frame([]))  # tf arrived, or waited out

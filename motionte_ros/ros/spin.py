@@ -18,6 +18,7 @@
 import os
 import signal
 import sys
+import threading
 from typing import Callable, Optional, Tuple, Type
 
 import rclpy
@@ -28,6 +29,21 @@ from rclpy.signals import SignalHandlerOptions
 
 EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/predictor.md
 EXECUTORS = ('single', 'events')
+SPIN_SLICE_S = 0.1  # the longest a stop request waits for the spin loop to see it
+
+_stop_requested = threading.Event()
+
+
+def request_stop(*_):
+    """
+    Ask run_node's spin loop to end once the callback now running has returned.
+
+    The SIGINT and SIGTERM handlers (and a node's own exit, e.g. the
+    predictor's shutdown transition) only ask: shutting the context down
+    inside a callback (as rclpy's handlers would) destroys the node under
+    it, and what it then publishes raises inside the executor.
+    """
+    _stop_requested.set()
 
 
 def make_executor(context=None, default: str = 'single') -> Executor:
@@ -49,16 +65,14 @@ def make_executor(context=None, default: str = 'single') -> Executor:
 
 def spin(executor: Executor):
     """
-    Spin `executor` until its context shuts down.
+    Spin `executor` until its context shuts down or request_stop() is called.
 
-    The EventsExecutor's spin() blocks in C++, where the Python SIGTERM
-    handler never gets to run, so it is spun in slices of 0.1 s.
+    Spun in slices of SPIN_SLICE_S: the EventsExecutor's spin() blocks in
+    C++, where the Python signal handlers never get to run, and between two
+    slices no callback is running.
     """
-    if isinstance(executor, SingleThreadedExecutor):
-        executor.spin()
-        return
-    while executor.context.ok():
-        executor.spin_once(timeout_sec=0.1)
+    while executor.context.ok() and not _stop_requested.is_set():
+        executor.spin_once(timeout_sec=SPIN_SLICE_S)
 
 
 def run_node(make_node: Callable[[], Node], name: str,
@@ -68,18 +82,24 @@ def run_node(make_node: Callable[[], Node], name: str,
     """
     Create a node and spin it; return 0 after SIGINT or SIGTERM, 1 if it cannot start.
 
-    rclpy handles SIGINT.  SIGTERM (what a background process gets, since it
-    ignores SIGINT) shuts the context down from a Python handler, which ends
-    spin(): rclpy's own SIGTERM handler let a process that had imported torch
-    die of the signal (status 143).  A shutdown can also interrupt a callback
-    that is publishing; that is a clean stop too.  `startup_errors` raised
+    SIGINT and SIGTERM (what a background process gets, since it ignores
+    SIGINT) are handled in Python by request_stop: the spin loop ends between
+    two callbacks, then the executor stops, the node is destroyed and the
+    context shut down, in that order, so no callback runs on a destroyed node
+    or publishes into a shut-down context (rclpy's own handlers shut the
+    context down at once, under a running callback; its SIGTERM handler let a
+    process that had imported torch die of the signal, status 143).  A
+    shutdown of the context from elsewhere during start-up, or KeyboardInterrupt,
+    is a clean stop too.  `startup_errors` raised
     while the node is being made are printed as one line naming the node;
     anything else is a bug and propagates.  `on_exit` runs before the node is
     destroyed (e.g. to write a report).  `executor_name`: make_executor's
     default ($MOTIONTE_EXECUTOR overrides it).
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.SIGINT)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    _stop_requested.clear()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, request_stop)
     node: Optional[Node] = None
     executor: Optional[Executor] = None
     try:
