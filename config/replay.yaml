@@ -12,6 +12,7 @@
     frame_id: world
     rate_scale: 1.0
     loop: true
+    exit_when_done: true         # with loop false: exit 0 once played
     # Longer than the predictor's max_gap_s (0.5 s), so each wrap resets its
     # buffer instead of showing it a teleporting body.
     loop_gap_s: 1.0

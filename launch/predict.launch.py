@@ -22,9 +22,12 @@ Launch the predictor only (a lifecycle node), beside a live tracker; optionally 
 
 No replay and no evaluator: the demo graph is demo.launch.py.  With
 autostart (default) this launch configures the predictor, activates it once
-it is inactive, and shuts down if configure fails (bad model or parameter).
-The predictor is required: when its process ends, the launch shuts down.
-The plan (arguments, parameters, RViz config) is motionte_ros/ros/launch_plan.py.
+it is inactive, and fails (exit status 1) if the predictor ends up
+unconfigured by a failed transition (bad model or parameter).  The predictor
+is required: when its process ends the launch shuts down, with exit status
+1 if it died (killed, crashed) rather than being stopped; Ctrl-C exits 0.
+The plan (arguments, parameters, RViz config, the shutdown rules) is
+motionte_ros/ros/launch_plan.py; the handlers motionte_ros/ros/launch_actions.py.
 """
 
 from pathlib import Path
@@ -32,16 +35,15 @@ import tempfile
 
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import (DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction,
-                            RegisterEventHandler)
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
-from launch.events import matches_action, Shutdown
+from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import LifecycleNode, Node
 from launch_ros.event_handlers import OnStateTransition
 from launch_ros.events.lifecycle import ChangeState
 from lifecycle_msgs.msg import Transition
-from motionte_ros.ros import launch_plan as plan
+from motionte_ros.ros import launch_actions, launch_plan as plan
 
 
 def _action(node: plan.NodePlan):
@@ -61,9 +63,9 @@ def predictor_actions(arg: dict, config_dir: Path, autostart: bool) -> list:
     """Return the predictor, its lifecycle handlers and the shutdown-when-it-exits handler."""
     predictor = _action(plan.predictor_plan(arg, config_dir))
     actions = [
-        RegisterEventHandler(OnProcessExit(target_action=predictor, on_exit=[
-            LogInfo(msg='the predictor exited: shutting the launch down'),
-            EmitEvent(event=Shutdown(reason='the predictor (a required node) exited'))])),
+        RegisterEventHandler(OnProcessExit(
+            target_action=predictor,
+            on_exit=launch_actions.on_required_exit(plan.PREDICTOR_NAME))),
         predictor,
     ]
     if autostart:
@@ -72,12 +74,7 @@ def predictor_actions(arg: dict, config_dir: Path, autostart: bool) -> list:
                 target_lifecycle_node=predictor, start_state='configuring',
                 goal_state='inactive',
                 entities=[_change_state(predictor, Transition.TRANSITION_ACTIVATE)])),
-            RegisterEventHandler(OnStateTransition(
-                target_lifecycle_node=predictor, start_state='configuring',
-                goal_state='unconfigured', entities=[
-                    LogInfo(msg='the predictor failed to configure (see its error above): '
-                            'shutting the launch down'),
-                    EmitEvent(event=Shutdown(reason='the predictor failed to configure'))])),
+            RegisterEventHandler(launch_actions.shutdown_when_unconfigured(predictor)),
             _change_state(predictor, Transition.TRANSITION_CONFIGURE),
         ]
     return actions

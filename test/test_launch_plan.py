@@ -90,16 +90,19 @@ def test_the_demo_replays_only_on_its_own_topic():
     assert replay.parameters[1]['topic'] == 'skeletons' == predictor_arg['input_topic']
     assert evaluator.parameters[1]['skeleton_topic'] == 'skeletons'
     assert replay.parameters[1]['wait_for_subscribers'] == 2  # predictor (once active), evaluator
+    assert replay.parameters[1]['loop'] is True
     assert set(predictor_arg) == {name for name, *_ in plan.PREDICT_ARGUMENTS}
     # A live tracker topic is refused, before any node starts.
     with pytest.raises(plan.LaunchPlanError, match='predict.launch.py input_topic'):
         plan.demo_plans(_defaults(plan.DEMO_ARGUMENTS, input_topic='/tracker/bodies'), CONFIG)
     predictor_arg, nodes = plan.demo_plans(_defaults(
         plan.DEMO_ARGUMENTS, replay_topic='demo/skeletons', evaluate='false',
-        recording='/data/walk.bvh', use_sim_time='true', namespace='robot1'), CONFIG)
+        recording='/data/walk.bvh', use_sim_time='true', namespace='robot1', loop='false'),
+        CONFIG)
     (replay,) = nodes
     assert replay.parameters[1] == {'use_sim_time': True, 'topic': 'demo/skeletons',
-                                    'wait_for_subscribers': 1, 'files': ['/data/walk.bvh']}
+                                    'wait_for_subscribers': 1, 'loop': False,
+                                    'files': ['/data/walk.bvh']}
     assert predictor_arg['input_topic'] == 'demo/skeletons' and replay.namespace == 'robot1'
 
 
@@ -122,3 +125,59 @@ def test_rviz_is_refused_where_absent_and_follows_the_namespace(tmp_path, monkey
     assert plan.rviz_config_text(template, '') == template
     assert len(plan.rviz_config_text(template, '/a/b').splitlines()) == len(template.splitlines())
     assert '/a/b/motion_predictor/markers' in plan.rviz_config_text(template, '/a/b')
+
+
+# ------------------------------------------------------------- shutdown rules
+
+@pytest.mark.parametrize('start', ['configuring', 'errorprocessing'])
+def test_every_failed_transition_into_unconfigured_fails_the_launch(start):
+    """Configure returning FAILURE, or any transition raising (errorprocessing)."""
+    decision = plan.on_predictor_transition(start, 'unconfigured', launch_shutting_down=False)
+    assert decision.shutdown and decision.failed and decision.level == 'error'
+    assert plan.PREDICTOR_NAME in decision.message
+
+
+@pytest.mark.parametrize('start, goal', [('cleaningup', 'unconfigured'),
+                                         ('configuring', 'inactive'),
+                                         ('activating', 'active'),
+                                         ('errorprocessing', 'finalized')])
+def test_other_transitions_leave_the_launch_running(start, goal):
+    assert plan.on_predictor_transition(start, goal, False) == plan.ExitDecision()
+
+
+def test_a_launch_already_shutting_down_emits_no_second_shutdown():
+    """Ctrl-C: the predictor exits (0, or killed by the launch's escalation): nothing more."""
+    for code in (0, 1, -2, -9, -15):
+        assert plan.on_required_exit('motion_predictor', code, True) == plan.ExitDecision()
+    assert plan.on_predictor_transition('configuring', 'unconfigured', True) == \
+        plan.ExitDecision()
+
+
+def test_a_node_ending_by_itself_with_0_shuts_the_launch_down_cleanly():
+    decision = plan.on_required_exit('motionte_replay', 0, False, done='finished')
+    assert decision == plan.ExitDecision(
+        'info', 'motionte_replay finished: shutting the launch down', shutdown=True)
+
+
+@pytest.mark.parametrize('code, text', [(-9, 'exit code -9 (SIGKILL)'), (1, 'exit code 1'),
+                                        (-11, 'exit code -11 (SIGSEGV)'),
+                                        (-99, 'exit code -99')])
+def test_a_required_node_that_dies_is_an_error_with_its_code_and_fails_the_launch(code, text):
+    decision = plan.on_required_exit('motion_predictor', code, False)
+    assert decision.level == 'error' and decision.shutdown and decision.failed
+    assert text in decision.message and 'motion_predictor' in decision.message
+
+
+def test_the_launch_files_take_their_shutdown_rules_from_the_plan():
+    """The handlers call launch_plan's decisions (through launch_actions), not their own."""
+    actions = (REPO / 'motionte_ros' / 'ros' / 'launch_actions.py').read_text()
+    for name in ('on_required_exit', 'on_predictor_transition', 'is_shutdown'):
+        assert name in actions
+    predict = (REPO / 'launch' / 'predict.launch.py').read_text()
+    demo = (REPO / 'launch' / 'demo.launch.py').read_text()
+    assert 'launch_actions.on_required_exit(plan.PREDICTOR_NAME)' in predict
+    assert 'launch_actions.shutdown_when_unconfigured(predictor)' in predict
+    assert "goal_state='unconfigured'" not in predict  # one path only, was handled here
+    assert 'launch_actions.on_required_exit(' in demo
+    for text in (predict, demo):
+        assert 'Shutdown(' not in text  # every Shutdown comes from a decision

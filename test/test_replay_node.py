@@ -225,3 +225,28 @@ def test_the_replay_node_does_not_import_torch():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == '[]', out.stdout[:300]
+
+
+def test_a_one_pass_replay_exits_0_when_done_unless_told_to_stay(tmp_path):
+    """loop:=false: exit_when_done (default) ends the process with 0 after the last frame."""
+    duration_s = len(read_recording(CLIP).positions_m) / 120.0
+    tail = ('start_offset_s', round(duration_s - 0.5, 3))  # the last 0.5 s: 60 frames
+    with ros_context() as context, \
+            node_process(_node_args('replay_node', ('files', f'[{CLIP}]'), tail,
+                                    ('wait_for_subscribers', 1), ('loop', 'false')),
+                         tmp_path / 'done.log') as done, \
+            node_process(_node_args('replay_node', ('files', f'[{CLIP}]'), tail,
+                                    ('wait_for_subscribers', 1), ('loop', 'false'),
+                                    ('exit_when_done', 'false')),
+                         tmp_path / 'stays.log') as stays:
+        probe = _Probe(context)
+        assert spin_until(probe.executor, lambda: done.poll() is not None, 60.0), \
+            (tmp_path / 'done.log').read_text()
+        assert done.returncode == 0, (tmp_path / 'done.log').read_text()
+        assert 'exiting (exit_when_done)' in (tmp_path / 'done.log').read_text()
+        probe.spin_for(2.0)  # the other has finished too (same clip part), and stays up
+        assert 'finished' in (tmp_path / 'stays.log').read_text()
+        assert stays.poll() is None
+        assert _stop(stays) == 0
+        probe.close()
+    assert len(probe.received) >= 2 * 59  # both published their part before ending

@@ -23,6 +23,7 @@ without `launch`, which is not installable everywhere.
 
 from dataclasses import dataclass
 from pathlib import Path
+import signal
 from typing import Callable, Dict, List, Optional, Tuple
 
 PACKAGE = 'motionte_ros'
@@ -56,7 +57,10 @@ DEMO_ARGUMENTS = PREDICT_ARGUMENTS + (
     ('replay_topic', 'skeletons', 'topic the replay publishes and the predictor and evaluator '
      'read (relative to namespace); never a live tracker topic', None),
     ('evaluate', 'true', 'also score the forecasts live (evaluator node)', BOOL),
+    ('loop', 'true', 'replay the recording again when it ends; false: play it once, then the '
+     'replay exits 0 and the demo shuts down (exit status 0)', BOOL),
 )
+REPLAY_NAME = 'motionte_replay'
 
 
 class LaunchPlanError(ValueError):
@@ -131,10 +135,11 @@ def demo_plans(arg: Dict[str, str], config_dir: Path) -> Tuple[Dict[str, str], L
         raise LaunchPlanError('replay_topic must not be empty')
     common, ros_args = _common(arg)
     evaluate = is_true(arg['evaluate'])
-    replay = dict(common, topic=topic, wait_for_subscribers=2 if evaluate else 1)
+    replay = dict(common, topic=topic, wait_for_subscribers=2 if evaluate else 1,
+                  loop=is_true(arg['loop']))
     if arg['recording']:
         replay['files'] = [arg['recording']]
-    plans = [NodePlan('replay_node', 'motionte_replay', arg['namespace'],
+    plans = [NodePlan('replay_node', REPLAY_NAME, arg['namespace'],
                       (str(config_dir / 'replay.yaml'), replay), ros_args)]
     if evaluate:
         plans.append(NodePlan('evaluator_node', 'motionte_evaluator', arg['namespace'],
@@ -185,3 +190,69 @@ def rviz_config_text(template: str, namespace: str) -> str:
             line = f'{key}{sep}{topic}\n'
         out.append(line)
     return ''.join(out)
+
+
+# ---------------------------------------------------------------- shutdown rules
+#
+# The launch files' event handlers call these with what the event says and
+# whether the launch is already shutting down (LaunchContext.is_shutdown), and
+# carry the decision out: log, emit Shutdown, or fail the launch (an exception
+# in a launch coroutine: launch shuts down and LaunchService.run() returns 1).
+
+# A failed transition: configure returned FAILURE, or any transition raised
+# (rclpy: errorprocessing, then unconfigured).  cleaningup -> unconfigured is
+# a deliberate cleanup (a lifecycle manager), not a failure.
+FAILED_TO_UNCONFIGURED = ('configuring', 'errorprocessing')
+
+
+@dataclass(frozen=True)
+class ExitDecision:
+    """What a launch does about an event: log it, shut down, fail (non-zero exit)."""
+
+    level: str = ''         # 'info' or 'error'; '' logs nothing
+    message: str = ''
+    shutdown: bool = False  # emit Shutdown(reason=message)
+    failed: bool = False    # end the launch with a non-zero status (implies shutdown)
+
+
+def _exit_code_text(returncode: int) -> str:
+    """Return 'exit code 1' or 'exit code -9 (SIGKILL)'."""
+    if returncode < 0:
+        try:
+            return f'exit code {returncode} ({signal.Signals(-returncode).name})'
+        except ValueError:
+            pass
+    return f'exit code {returncode}'
+
+
+def on_required_exit(name: str, returncode: int, launch_shutting_down: bool,
+                     done: str = 'exited') -> ExitDecision:
+    """
+    Decide what the exit of a required node means for the launch.
+
+    While the launch shuts down (Ctrl-C, or a shutdown already decided)
+    nothing: a second Shutdown would fail the launch.  Status 0 otherwise
+    (the predictor's shutdown transition, a replay that is `done`): shut the
+    launch down, exit status 0.  Any other status (it died: SIGKILL, a crash,
+    a start-up error): ERROR with the code, and the launch fails.
+    """
+    if launch_shutting_down:
+        return ExitDecision()
+    if returncode == 0:
+        return ExitDecision('info', f'{name} {done}: shutting the launch down', shutdown=True)
+    return ExitDecision('error', f'{name} (a required node) died with '
+                        f'{_exit_code_text(returncode)}: shutting the launch down '
+                        '(launch exit status 1)', shutdown=True, failed=True)
+
+
+def on_predictor_transition(start_state: str, goal_state: str,
+                            launch_shutting_down: bool) -> ExitDecision:
+    """Decide whether a lifecycle transition of the predictor ends the launch (autostart)."""
+    if (launch_shutting_down or goal_state != 'unconfigured'
+            or start_state not in FAILED_TO_UNCONFIGURED):
+        return ExitDecision()
+    how = ('failed to configure' if start_state == 'configuring'
+           else 'raised in a transition (errorprocessing)')
+    return ExitDecision('error', f'{PREDICTOR_NAME} {how} and is unconfigured (see its error '
+                        'above): shutting the launch down (launch exit status 1)',
+                        shutdown=True, failed=True)

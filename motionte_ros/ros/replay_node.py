@@ -30,7 +30,7 @@ from motionte_ros import paths
 from motionte_ros.data.readers import describe_rate, read_user_recording, RecordingOptions
 from motionte_ros.msg import Skeleton
 from motionte_ros.ros import conversions
-from motionte_ros.ros.spin import run_node
+from motionte_ros.ros.spin import request_stop, run_node
 from motionte_ros.tools import bag
 from motionte_ros.tools.replay import ReplaySchedule, ReplaySettings, ReplaySource
 from motionte_ros.tools.replay import source_from_recording, sources_from_samples
@@ -45,6 +45,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 # the evaluator scores against them.
 SKELETON_QOS = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE,
                           durability=QoSDurabilityPolicy.VOLATILE)
+EXIT_DELAY_S = 0.5  # exit_when_done: between the last frame and the exit
 
 PARAMETERS = (
     # name, default (or type when no default), description
@@ -59,6 +60,8 @@ PARAMETERS = (
     ('frame_id', 'world', 'frame_id of motion files (bags keep theirs)'),
     ('rate_scale', 1.0, "playback speed; stamps still advance with the recording's times"),
     ('loop', True, 'play each source again when it ends'),
+    ('exit_when_done', True, 'with loop false: exit (status 0) once every source has been '
+                             'played; false: stay up without publishing'),
     ('loop_gap_s', 1.0, 'silence and stamp jump between two passes of a loop, seconds'),
     ('start_offset_s', 0.0, 'recording time of the first frame played, seconds'),
     ('publish_fps', 0.0, "resample motion files to this rate; 0 keeps the recording's own"),
@@ -93,6 +96,7 @@ class ReplayNode(Node):
             raise ValueError('parameters publish_fps, wait_for_subscribers and fps must be >= 0')
         self.sources = _load_sources(p, self.get_logger())
         self.wait_for_subscribers = p['wait_for_subscribers']
+        self.exit_when_done = p['exit_when_done'] and not p['loop']
         self.frame_count = 0
         self.schedule = None
         self.start_ns = 0
@@ -146,7 +150,10 @@ class ReplayNode(Node):
                 self._loops[index] = self.schedule.loops(index)
                 self.get_logger().info(f'body {source.body_id!r}: loop {self._loops[index]}')
         if self.schedule.finished:
-            self.get_logger().info(f'finished: {self.frame_count} frames published')
+            self.get_logger().info(f'finished: {self.frame_count} frames published' + (
+                '; exiting (exit_when_done)' if self.exit_when_done else ''))
+            if self.exit_when_done:  # after a moment, for the last frames to be delivered
+                self.create_timer(EXIT_DELAY_S, request_stop)  # run_node ends: exit 0
 
 
 def _resolve(path: str) -> Path:
@@ -194,7 +201,7 @@ def _load_sources(p, logger) -> List[ReplaySource]:
 
 
 def main(args=None) -> int:
-    """Run the replay node until SIGINT or SIGTERM (exit 0); exit 1 if it cannot start."""
+    """Run the replay node until SIGINT, SIGTERM or the end (exit_when_done): exit 0; else 1."""
     return run_node(ReplayNode, 'motionte_replay', (OSError, ValueError), args)
 
 

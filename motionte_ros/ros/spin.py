@@ -124,4 +124,9 @@ def run_node(make_node: Callable[[], Node], name: str,
                 on_exit(node)
             node.destroy_node()
         rclpy.try_shutdown()
+        # Stopped: a stop request now (a launch or a test that saw the node end by
+        # itself) must not kill the exiting interpreter, which restores the default
+        # handlers (death by the signal) for every handler but SIG_IGN.
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
     return 0
