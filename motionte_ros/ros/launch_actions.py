@@ -19,7 +19,9 @@ Imports `launch` and `launch_ros` (a ROS 2 distro only); the decisions
 themselves are motionte_ros/ros/launch_plan.py, tested without them.
 """
 
-from launch.actions import EmitEvent, OpaqueCoroutine, OpaqueFunction
+from launch.actions import EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.event import Event
+from launch.event_handler import EventHandler
 from launch.events import Shutdown
 import launch.logging
 from launch_ros.event_handlers import OnStateTransition
@@ -29,19 +31,35 @@ _logger = launch.logging.get_logger('motionte_ros.launch')
 
 
 class RequiredNodeFailed(RuntimeError):
-    """Raised in a launch coroutine: launch shuts down and run() returns 1."""
+    """Raised while the launch handles LaunchFailed: it shuts down and run() returns 1."""
 
 
-async def _fail(context, message: str):
-    raise RequiredNodeFailed(message)
+class LaunchFailed(Event):
+    """The launch must end with a non-zero status (see carry_out)."""
+
+    def __init__(self, message: str):
+        """Carry the reason."""
+        super().__init__()
+        self.message = message
+
+
+def _fail(context):
+    raise RequiredNodeFailed(context.locals.event.message)
 
 
 def carry_out(decision: plan.ExitDecision) -> list:
     """Log the decision at its level; return the actions that shut down or fail the launch."""
     if decision.level:
         getattr(_logger, decision.level)(decision.message)
-    if decision.failed:  # the exception's shutdown carries the reason; exit status 1
-        return [OpaqueCoroutine(coroutine=_fail, args=[decision.message])]
+    if decision.failed:
+        # launch's one way to a non-zero status: an exception while it processes an
+        # event (it logs it, shuts down with it as the reason, and run() returns 1).
+        # Raised for an event of its own, so that every other handler of the event
+        # being handled now (a ProcessExited: launch_testing's) still sees it.
+        event = LaunchFailed(decision.message)
+        return [RegisterEventHandler(EventHandler(matcher=lambda e: e is event,
+                                                  entities=OpaqueFunction(function=_fail))),
+                EmitEvent(event=event)]
     if decision.shutdown:
         return [EmitEvent(event=Shutdown(reason=decision.message))]
     return []
