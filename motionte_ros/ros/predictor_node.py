@@ -51,7 +51,8 @@ from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, Pred
                                            RESET_REASONS)
 from motionte_ros.online.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
                                                       ParameterSpec, validate_parameter)
-from motionte_ros.online.transform_queue import TransformQueue, TransformQueueConfig
+from motionte_ros.online.transform_queue import (NO_TRANSFORM, TransformQueue,
+                                                 TransformQueueConfig)
 from motionte_ros.ros import conversions as conv
 from motionte_ros.ros.spin import request_stop, run_node
 import numpy as np
@@ -480,11 +481,14 @@ class PredictorNode(LifecycleNode):
 
     def _count_transform_drops(self, dropped: list):
         fixed = self._params['fixed_frame']
+        waited = ' within transform_timeout_s' if self._transform_queue.config.max_wait_s else ''
         for frame, reason in dropped:
             self._node_drops[reason] += 1
+            full = ('' if reason == NO_TRANSFORM else
+                    'too many frames waiting for tf (its body or all bodies); ')
             self._warn(reason, frame.body_id, detail=(
-                f'no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} at '
-                f'its stamp within transform_timeout_s; {self._frame_hint()}'))
+                f'{full}no transform from {frame.frame_id[:64]!r} into fixed_frame {fixed!r} '
+                f'at its stamp{waited}; {self._frame_hint()}'))
 
     def _frame_hint(self) -> str:
         """Return what to set when input is in the wrong frame."""
