@@ -32,6 +32,8 @@ COMMANDS = {
                  'score checkpoints and baselines (MPJPE per horizon)'),
     'benchmark': ('motionte_ros.benchmarks.cli',
                   'regenerate a benchmark table (benchmark ours | cmu | h36m)'),
+    'trajectory': ('motionte_ros.training.trajectory',
+                   'fit the learned pelvis trajectory onto a checkpoint'),
     'bag': ('motionte_ros.tools.bag', 'write recordings to rosbag2 files (bag export)'),
     'classifier': ('motionte_ros.representation.action_classifier',
                    'put a calibrated action classifier with unknown onto a checkpoint'),

@@ -20,6 +20,13 @@ averaged over joints and windows.  Poses are root-relative, so the root
 (pelvis) is identically zero in both and is left out by default
 (`SCORED_JOINTS`); including it would only scale every number by 23/24.
 
+Global error (`global_mpjpe_at_horizons_mm`) is the error a planner sees: the
+same distance between positions in one fixed frame (root translation
+restored), averaged over all 24 joints, pelvis included (`ALL_JOINTS`).  The
+pelvis's own horizontal error (`pelvis_horizontal_at_horizons_mm`) is its
+distance in the ground plane (X, Y; Z is up).  Name the two apart from the
+root-relative error: `pose_mm` (about the pelvis), `global_mm`, `pelvis_mm`.
+
 A horizon of `ms` milliseconds is predicted frame round(ms * fps / 1000),
 counted from 1 (frame 1 is the first frame after the input window); at 60 Hz
 80 ms is frame 5 (index 4) and 1000 ms is frame 60 (index 59).
@@ -32,6 +39,7 @@ import torch
 
 HORIZONS_MS: Tuple[int, ...] = (80, 160, 320, 400, 560, 1000)
 SCORED_JOINTS: Tuple[int, ...] = tuple(range(1, skeleton.NUM_JOINTS))  # all but the root
+ALL_JOINTS: Tuple[int, ...] = tuple(range(skeleton.NUM_JOINTS))  # global error: pelvis too
 
 
 def horizon_frame(horizon_ms: float, fps: float) -> int:
@@ -64,7 +72,12 @@ def mpjpe_at_horizons_mm(pred_m, target_m, fps: float,
                          horizons_ms: Sequence[float] = HORIZONS_MS,
                          joints: Sequence[int] = SCORED_JOINTS) -> Dict[float, float]:
     """Return {horizon_ms: MPJPE in mm} for (B, T, J, 3) predictions and targets."""
-    per_frame = mpjpe_per_frame_mm(pred_m, target_m, joints)
+    return at_horizons(mpjpe_per_frame_mm(pred_m, target_m, joints), fps, horizons_ms)
+
+
+def at_horizons(per_frame, fps: float, horizons_ms: Sequence[float] = HORIZONS_MS
+                ) -> Dict[float, float]:
+    """Return {horizon_ms: value} read from a per-predicted-frame curve (T,)."""
     out = {}
     for ms in horizons_ms:
         frame = horizon_frame(ms, fps)
@@ -78,3 +91,27 @@ def mpjpe_at_horizons_mm(pred_m, target_m, fps: float,
 def mean_error_mm(pred_m, target_m, joints: Sequence[int] = SCORED_JOINTS) -> float:
     """Return MPJPE in mm averaged over all predicted frames (the validation score)."""
     return float(mpjpe_per_frame_mm(pred_m, target_m, joints).mean())
+
+
+def global_mpjpe_at_horizons_mm(pred_m, target_m, fps: float,
+                                horizons_ms: Sequence[float] = HORIZONS_MS) -> Dict[float, float]:
+    """Return {horizon_ms: global MPJPE in mm}: (B, T, J, 3) in one fixed frame, pelvis in."""
+    return mpjpe_at_horizons_mm(pred_m, target_m, fps, horizons_ms, ALL_JOINTS)
+
+
+def pelvis_horizontal_per_frame_mm(pred_root_m, target_root_m) -> torch.Tensor:
+    """Return the pelvis's ground-plane (X, Y) error per frame (T,) in mm of (B, T, 3) roots."""
+    pred = torch.as_tensor(pred_root_m, dtype=torch.float64)
+    target = torch.as_tensor(target_root_m, dtype=torch.float64)
+    if not (pred.shape == target.shape and pred.dim() == 3 and pred.shape[-1] == 3):
+        raise ValueError(f'expected (B, T, 3) roots, got {tuple(pred.shape)} and '
+                         f'{tuple(target.shape)}')
+    return 1000.0 * torch.linalg.vector_norm(pred[..., :2] - target[..., :2], dim=-1).mean(0)
+
+
+def pelvis_horizontal_at_horizons_mm(pred_root_m, target_root_m, fps: float,
+                                     horizons_ms: Sequence[float] = HORIZONS_MS
+                                     ) -> Dict[float, float]:
+    """Return {horizon_ms: mean pelvis ground-plane error in mm} of (B, T, 3) roots."""
+    return at_horizons(pelvis_horizontal_per_frame_mm(pred_root_m, target_root_m), fps,
+                       horizons_ms)

@@ -264,6 +264,8 @@ class Dataset:
         self.config = config
         self.fingerprint = fingerprint
         self.frames = frames                   # (T, 24, 3) float32, all recordings
+        self.root_m = root_m                   # (T, 3) float32 pelvis positions removed
+        self.mean_poses_m = mean_poses_m       # (R, 24, 3) float32 mean poses removed
         self.meta = meta
         records = meta['recordings']
         self.offsets = np.array([r['offset'] for r in records], dtype=np.int64)  # (R,)
@@ -291,7 +293,8 @@ class Dataset:
         return make_window_set(
             self.frames, self.offsets, self.lengths,
             [labels.class_index(r.action) for r in self.recordings], selected,
-            self.config.input_frames, output, stride_frames or self.config.stride_frames)
+            self.config.input_frames, output, stride_frames or self.config.stride_frames,
+            roots_m=self.root_m, mean_poses_m=self.mean_poses_m)
 
     def subjects_by_split(self) -> Dict[str, List[str]]:
         """Return the subjects of each split, counting trials too short for a window."""

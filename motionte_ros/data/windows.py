@@ -18,6 +18,12 @@ Input/target window pairs: Δt input frames followed by the next Δt frames.
 A WindowSet stores only (recording, start) indices into one concatenated
 frame array (which may be a read-only memmap of the dataset cache); the
 windows are gathered on demand, so a batch costs only its own memory.
+
+The frames are root-relative (the dataset removes the pelvis per frame); a
+WindowSet made with `roots_m` (T, 3), the pelvis positions removed, and
+`mean_poses_m` (R, J, 3), each recording's mean pose removed, also gives
+each window's pelvis trajectory (`gather_roots`) and positions in the fixed
+frame (`gather_global`), for global error.
 """
 
 from typing import Optional, Sequence, Tuple
@@ -43,7 +49,9 @@ class WindowSet:
     def __init__(self, frames: np.ndarray, recording_offsets: np.ndarray,
                  recording_index: np.ndarray, start_frame: np.ndarray, labels: np.ndarray,
                  input_frames: int, output_frames: int,
-                 recording_lengths: Optional[np.ndarray] = None):
+                 recording_lengths: Optional[np.ndarray] = None,
+                 roots_m: Optional[np.ndarray] = None,
+                 mean_poses_m: Optional[np.ndarray] = None):
         """Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`."""
         n = len(recording_index)
         if not (frames.ndim == 3):
@@ -61,6 +69,10 @@ class WindowSet:
         # (R,) frames of each recording; needed only by gather_time_warped.
         self.recording_lengths = (None if recording_lengths is None
                                   else np.asarray(recording_lengths, dtype=np.int64))
+        if roots_m is not None and len(roots_m) != len(frames):
+            raise ValueError(f'{len(roots_m)} root positions for {len(frames)} frames')
+        self.roots_m = roots_m                    # (T, 3) pelvis positions, or None
+        self.mean_poses_m = mean_poses_m          # (R, J, 3) recording mean poses, or None
         self._inputs: Optional[np.ndarray] = None
         self._targets: Optional[np.ndarray] = None
 
@@ -79,6 +91,29 @@ class WindowSet:
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         return (self._gather(indices, 0, self.input_frames),
                 self._gather(indices, self.input_frames, self.output_frames))
+
+    @property
+    def has_roots(self) -> bool:
+        """Return whether the windows carry their pelvis trajectory and mean poses."""
+        return self.roots_m is not None and self.mean_poses_m is not None
+
+    def gather_roots(self, indices: Sequence[int]) -> Tuple[np.ndarray, np.ndarray]:
+        """Return the pelvis positions (B, input_frames, 3), (B, output_frames, 3) float64."""
+        if not self.has_roots:
+            raise ValueError('these windows carry no root trajectory (made without roots_m)')
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        first = self.recording_offsets[self.recording_index[indices]] + self.start_frame[indices]
+        length = self.input_frames + self.output_frames
+        rows = np.asarray(self.roots_m[(first[:, None] + np.arange(length)).reshape(-1)],
+                          dtype=np.float64).reshape(len(first), length, 3)
+        return rows[:, :self.input_frames], rows[:, self.input_frames:]
+
+    def gather_mean_poses(self, indices: Sequence[int]) -> np.ndarray:
+        """Return each window's recording mean pose (B, J, 3), removed from its frames."""
+        if not self.has_roots:
+            raise ValueError('these windows carry no mean poses (made without mean_poses_m)')
+        indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+        return np.asarray(self.mean_poses_m, dtype=np.float64)[self.recording_index[indices]]
 
     def gather_time_warped(self, indices: Sequence[int], speeds: np.ndarray
                            ) -> Tuple[np.ndarray, np.ndarray]:
@@ -127,7 +162,8 @@ class WindowSet:
 def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
                     recording_lengths: Sequence[int], recording_labels: Sequence[int],
                     selected: Sequence[int], input_frames: int, output_frames: int,
-                    stride_frames: int) -> WindowSet:
+                    stride_frames: int, roots_m: Optional[np.ndarray] = None,
+                    mean_poses_m: Optional[np.ndarray] = None) -> WindowSet:
     """Cut every full window pair with the given stride from the selected recordings."""
     index, starts, labels = [], [], []
     for r in selected:
@@ -139,4 +175,5 @@ def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
     cat = (lambda parts: np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64))
     return WindowSet(frames, np.asarray(recording_offsets), cat(index), cat(starts),
                      cat(labels), input_frames, output_frames,
-                     recording_lengths=np.asarray(recording_lengths))
+                     recording_lengths=np.asarray(recording_lengths), roots_m=roots_m,
+                     mean_poses_m=mean_poses_m)

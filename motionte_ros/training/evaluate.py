@@ -88,38 +88,116 @@ EVAL_SETS = ('test', 'everyday')
 @torch.no_grad()
 def score(models: Dict[str, torch.nn.Module], windows, indices: np.ndarray, fps: float,
           horizons_ms: Sequence[float] = metrics.HORIZONS_MS,
-          batch_size: int = 500, group_names: Optional[Sequence[str]] = None
-          ) -> Dict[str, Dict[str, Any]]:
+          batch_size: int = 500, group_names: Optional[Sequence[str]] = None,
+          trajectories: Optional[Dict[str, Any]] = None) -> Dict[str, Dict[str, Any]]:
     """
     Return per model: MPJPE by horizon per action, their average and per-frame curve.
 
     `group_names[k]` names label k instead of its action (the everyday set's groups).
+    Given `trajectories` (model name -> TrajectoryModel, may be empty), windows
+    that carry their root trajectory also give score_global's rows under '_global'.
     """
     labels = np.asarray(windows.labels)[indices]
     action_name = _namer(group_names)
     actions = sorted({action_name(int(k)) for k in labels})
     preds = {name: [] for name in models}
-    targets = []
+    targets, inputs = [], []
     for i in range(0, len(indices), batch_size):
         x, y = windows.gather(indices[i:i + batch_size])
         x = torch.from_numpy(np.ascontiguousarray(x))
         targets.append(torch.from_numpy(np.ascontiguousarray(y)))
+        inputs.append(x[:, -ROOT_INPUT_FRAMES:].numpy())
         for name, model in models.items():
             preds[name].append(model.eval()(x))
     target = torch.cat(targets)  # (N, T_out, J, 3)
+    masks = {action: torch.from_numpy(np.array([action_name(int(k)) == action
+                                                for k in labels])) for action in actions}
     out = {}
     for name in models:
         pred = torch.cat(preds[name])
-        per_action = {}
-        for action in actions:
-            mask = torch.from_numpy(np.array([action_name(int(k)) == action for k in labels]))
-            per_action[action] = metrics.mpjpe_at_horizons_mm(pred[mask], target[mask], fps,
-                                                              horizons_ms)
+        per_action = {action: metrics.mpjpe_at_horizons_mm(pred[mask], target[mask], fps,
+                                                           horizons_ms)
+                      for action, mask in masks.items()}
         average = {ms: float(np.mean([per_action[a][ms] for a in actions]))
                    for ms in horizons_ms}
         per_frame = metrics.mpjpe_per_frame_mm(pred, target)
-        out[name] = {'average': average, 'per_action': per_action,
+        out[name] = {'average': average, 'pose_mm': average, 'per_action': per_action,
                      'per_frame_mm': per_frame.tolist()}
+    if trajectories is not None and getattr(windows, 'has_roots', False):
+        rows = global_forecasts({n: torch.cat(p).numpy() for n, p in preds.items()},
+                                np.concatenate(inputs), windows, indices, fps, trajectories)
+        truth = global_truth(target.numpy(), windows, indices)
+        out['_global'] = score_global(rows, truth, masks, fps, horizons_ms)
+    return out
+
+
+# Frames of each window kept for the root motions (the learned one reads at most these).
+ROOT_INPUT_FRAMES = 10
+# The constant-velocity pelvis beside a model: its velocity over this long (the
+# predictor's root_velocity_window_s default); the baseline's own uses the last frame.
+ROOT_VELOCITY_WINDOW_S = 0.1
+
+
+def global_truth(targets: np.ndarray, windows, indices) -> Tuple[np.ndarray, np.ndarray]:
+    """Return the true positions (N, K, J, 3) in the fixed frame and pelvis (N, K, 3)."""
+    _, roots_out = windows.gather_roots(indices)
+    mean = windows.gather_mean_poses(indices)[:, None]
+    return targets + mean + roots_out[:, :, None], roots_out
+
+
+def global_forecasts(preds: Dict[str, np.ndarray], inputs: np.ndarray, windows, indices,
+                     fps: float, trajectories: Dict[str, Any],
+                     rotate_pose: bool = False) -> Dict[str, Tuple[np.ndarray, np.ndarray]]:
+    """
+    Return {row: (positions (N, K, J, 3) in the fixed frame, pelvis (N, K, 3))}.
+
+    Rows: each baseline with its own pelvis (zero velocity holds the whole
+    last pose, constant velocity moves pose and pelvis on at the last
+    frame's velocity); each other model with the pelvis 'held', at
+    'constant_velocity' and, where `trajectories` has its model, 'learned'
+    (the row named after the model alone).
+    """
+    from motionte_ros.models import registry, trajectory
+    roots_in, _ = windows.gather_roots(indices)
+    roots_in = roots_in[:, -inputs.shape[1]:]
+    mean = windows.gather_mean_poses(indices)[:, None]
+    relative_in = inputs + mean
+    lag = max(1, int(round(ROOT_VELOCITY_WINDOW_S * fps)))
+    rows = {}
+    for name, pred in preds.items():
+        relative = pred + mean
+        k = pred.shape[1]
+        if name in registry.BASELINES:
+            motion = 'held' if name == 'zero_velocity' else 'constant_velocity'
+            roots, _ = trajectory.forecast_roots(motion, roots_in, relative_in, k, 1)
+            rows[name] = (relative + roots[:, :, None], roots)
+            continue
+        motions = (['learned'] if name in trajectories else []) + ['held', 'constant_velocity']
+        for motion in motions:
+            roots, turned = trajectory.forecast_roots(motion, roots_in, relative_in, k, lag,
+                                                      trajectories.get(name))
+            label = name if motion == 'learned' else f'{name} ({motion} pelvis)'
+            rows[label] = (trajectory.global_positions(relative, roots, turned, rotate_pose),
+                           roots)
+    return rows
+
+
+def score_global(rows, truth, masks, fps: float, horizons_ms) -> Dict[str, Dict[str, Any]]:
+    """Return per row global_mm and pelvis_mm by horizon, per action and averaged."""
+    positions, roots = truth
+    out = {}
+    for row, (pred, pred_roots) in rows.items():
+        entry = {}
+        for key, fn, p, t in (('global_mm', metrics.global_mpjpe_at_horizons_mm, pred,
+                               positions),
+                              ('pelvis_mm', metrics.pelvis_horizontal_at_horizons_mm,
+                               pred_roots, roots)):
+            per_action = {a: fn(p[m.numpy()], t[m.numpy()], fps, horizons_ms)
+                          for a, m in masks.items()}
+            entry[key] = {'average': {ms: float(np.mean([v[ms] for v in per_action.values()]))
+                                      for ms in horizons_ms},
+                          'per_action': per_action}
+        out[row] = entry
     return out
 
 
@@ -168,15 +246,20 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
     if any(f <= 1.0 for f in slow_factors):
         raise ValueError(f'slow_factors must be > 1, got {tuple(slow_factors)}')
     names = [OTHER] + [slowed_name(f) for f in slow_factors]
-    parts, groups = [], []
+    parts, roots, means, groups = [], [], [], []
     for r in recs:
         if r.action == OTHER:
             parts.append(np.asarray(r.positions_m, dtype=np.float32))
+            roots.append(np.asarray(r.root_m, dtype=np.float32))
+            means.append(r.mean_pose_m)
             groups.append(0)
     for g, factor in enumerate(slow_factors, start=1):
         for r in recs:
             parts.append(preprocess.resample(np.asarray(r.positions_m, dtype=np.float32),
                                              cfg.fps, cfg.fps * factor).astype(np.float32))
+            roots.append(preprocess.resample(np.asarray(r.root_m, dtype=np.float32),
+                                             cfg.fps, cfg.fps * factor).astype(np.float32))
+            means.append(r.mean_pose_m)
             groups.append(g)
     if not parts:
         raise ValueError(f'the {split} split holds no recordings for the everyday set')
@@ -184,7 +267,8 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     windows = make_window_set(np.concatenate(parts), offsets, lengths, groups,
                               range(len(parts)), cfg.input_frames, cfg.output_frames,
-                              cfg.stride_frames)
+                              cfg.stride_frames, roots_m=np.concatenate(roots),
+                              mean_poses_m=np.stack(means))
     return windows, names
 
 
@@ -258,13 +342,18 @@ def run(checkpoint_paths: Sequence, config: EvalConfig = EvalConfig(), windows=N
     indices = select_windows(windows.labels, config.windows_per_action, config.seed)
     if len(indices) == 0:
         raise ValueError(f'no {config.split} windows to score')
+    from motionte_ros.models import trajectory
+    trajectories = {label: trajectory.of_checkpoint(ckpt)
+                    for label, ckpt in zip(checkpoint_labels, loaded)
+                    if trajectory.of_checkpoint(ckpt) is not None}
     results = score(models, windows, indices, fps, config.horizons_ms, config.batch_size,
-                    group_names)
+                    group_names, trajectories)
+    global_results = results.pop('_global', None)
     counts = Counter(_namer(group_names)(int(k)) for k in np.asarray(windows.labels)[indices])
     return {'config': to_dict(config), 'fps': fps, 'data_fingerprint': fingerprint, **scored,
             'windows': int(len(indices)), 'windows_per_action': dict(sorted(counts.items())),
             'checkpoints': dict(zip(checkpoint_labels, (str(c.path) for c in loaded))),
-            'models': results}
+            'models': results, **({'global': global_results} if global_results else {})}
 
 
 def _unique_label(models, ckpt) -> str:
@@ -289,7 +378,7 @@ def format_table(results: Dict[str, Any]) -> str:
     where = (f"{cfg['eval_set']} set of the {cfg.get('split', 'test')} split, "
              if 'eval_set' in cfg else '')
     over = 'groups' if cfg.get('eval_set') == 'everyday' else 'actions'
-    lines = [f"MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
+    lines = [f"pose_mm: root-relative MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
              f"{results['fps']:g} Hz; horizon (ms):", head]
     if results.get('data_root'):
         lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
@@ -297,11 +386,29 @@ def format_table(results: Dict[str, Any]) -> str:
     for name in names:
         avg = results['models'][name]['average']
         lines.append(f'{name:<{width}}' + ''.join(f'{_at(avg, h):8.1f}' for h in horizons))
+    rows = results.get('global') or {}
+    gwidth = max([len(n) for n in rows] + [width - 2]) + 2
+    ghead = f"{'forecast':<{gwidth}}" + ''.join(f'{h:>8}' for h in horizons)
+    for key, what in (('global_mm', 'global MPJPE (mm): positions in the fixed frame, '
+                                    'pelvis included'),
+                      ('pelvis_mm', "pelvis_mm: the pelvis's ground-plane error (mm)")):
+        if rows:
+            lines += ['', f'{what}, average over {over}; horizon (ms):', ghead]
+            for row, entry in rows.items():
+                avg = entry[key]['average']
+                lines.append(f'{row:<{gwidth}}'
+                             + ''.join(f'{_at(avg, h):8.1f}' for h in horizons))
     for action, count in results['windows_per_action'].items():
-        lines += ['', f'{action} ({count} windows)', head]
+        lines += ['', f'{action} ({count} windows), pose_mm', head]
         for name in names:
             row = results['models'][name]['per_action'][action]
             lines.append(f'{name:<{width}}' + ''.join(f'{_at(row, h):8.1f}' for h in horizons))
+        if rows:
+            lines += [f'{action}, global_mm', ghead]
+            for name, entry in rows.items():
+                row = entry['global_mm']['per_action'][action]
+                lines.append(f'{name:<{gwidth}}'
+                             + ''.join(f'{_at(row, h):8.1f}' for h in horizons))
     return '\n'.join(lines)
 
 
