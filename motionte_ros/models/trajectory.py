@@ -32,7 +32,7 @@ Pure numpy: the online predictor and the offline scoring share it.
 """
 
 from dataclasses import dataclass
-from typing import Any, Dict, Optional, Sequence, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from motionte_ros.body import skeleton
 from motionte_ros.models.classifier import LATERAL_PAIRS, MIN_LATERAL_M

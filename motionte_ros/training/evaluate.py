@@ -378,8 +378,8 @@ def format_table(results: Dict[str, Any]) -> str:
     where = (f"{cfg['eval_set']} set of the {cfg.get('split', 'test')} split, "
              if 'eval_set' in cfg else '')
     over = 'groups' if cfg.get('eval_set') == 'everyday' else 'actions'
-    lines = [f"pose_mm: root-relative MPJPE (mm), {where}average over {over}, {results['windows']} windows at "
-             f"{results['fps']:g} Hz; horizon (ms):", head]
+    lines = [f"pose_mm: root-relative MPJPE (mm), {where}average over {over}, "
+             f"{results['windows']} windows at {results['fps']:g} Hz; horizon (ms):", head]
     if results.get('data_root'):
         lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
                         f" of {results['data_root']}")
