@@ -23,7 +23,7 @@
     stale_timeout_s: 1.0
     max_gap_s: 0.5                # a longer gap resets the body's buffer
     warmup: pad                   # pad | wait (see docs/predictor.md for the measured cost)
-    extrapolate_root: false
+    root_motion: learned          # learned | held | constant_velocity (the pelvis trajectory)
     input_qos: sensor_data        # sensor_data (best effort) | reliable | best_effort
     output_qos: reliable          # reliable | best_effort | sensor_data
     qos_depth: 100                # queue depth of input and outputs (no silent loss on a slow tick)

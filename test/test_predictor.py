@@ -190,7 +190,7 @@ def test_a_batch_of_different_bodies_equals_each_body_alone(loaded, mean_pose):
         'one_hand': (_grid_ns(110), 3),
     }
     config = PredictorConfig(warmup='pad', min_warmup_s=0.25, mean_pose=mean_pose,
-                             extrapolate_root=True, feature_layers=('bottleneck',))
+                             root_motion='constant_velocity', feature_layers=('bottleneck',))
     confidence = np.ones(24)
     confidence[skeleton.JOINT_INDEX['right_hand']] = 0.0
     batched = Predictor(loaded, config)
@@ -219,14 +219,63 @@ def test_root_is_extrapolated_at_constant_velocity(loaded):
     stamps = _grid_ns(100)
     window = _motion((stamps - T0_NS) / 1e9, seed=4)  # root moves at (0.8, 0.1, 0) m/s
     outs = []
-    for extrapolate in (False, True):
-        predictor = Predictor(loaded, PredictorConfig(warmup='wait',
-                                                      extrapolate_root=extrapolate))
+    for motion in ('held', 'constant_velocity'):
+        predictor = Predictor(loaded, PredictorConfig(warmup='wait', root_motion=motion))
         _feed(predictor, window, stamps)
         outs.append(predictor.step(int(stamps[-1]))[0].forecast_m)
     k = np.arange(1, loaded.output_frames + 1)[:, None, None] / FPS
     expected = np.broadcast_to(k * np.array([0.8, 0.1, 0.0]), outs[0].shape)
     np.testing.assert_allclose(outs[1] - outs[0], expected, atol=1e-5)
+
+
+def with_trajectory(loaded_checkpoint, tmp_path, sigma_m=0.05):
+    """Return a copy of a checkpoint with a trajectory model fitted on walking arcs."""
+    from motionte_ros.models import checkpoint, trajectory
+    rng = np.random.default_rng(0)
+    k = loaded_checkpoint.output_frames
+    t = np.arange(10 + k) / FPS
+    speed, rate = rng.uniform(0, 1.5, (300, 1)), rng.uniform(-1, 1, (300, 1))
+    heading = rng.uniform(-np.pi, np.pi, (300, 1)) + rate * t
+    xy = np.cumsum(speed[..., None] / FPS * np.stack([np.cos(heading), np.sin(heading)], -1), 1)
+    roots = np.concatenate([xy, np.full(xy.shape[:2] + (1,), 0.9)], -1)
+    rest = skeleton.rest_pose_m() - skeleton.rest_pose_m()[0]
+    poses = trajectory.rotate_z(np.broadcast_to(rest, heading.shape + rest.shape),
+                                heading[..., None])
+    model = trajectory.fit(trajectory.TrajectoryConfig(pose=False), roots[:, :10],
+                           poses[:, :10], roots[:, 10:], poses[:, 10:], fps=FPS)
+    model.sigma_m = np.full((k, 3), sigma_m)
+    blob = checkpoint.read_raw(loaded_checkpoint.path)
+    blob['extra'] = dict(blob.get('extra') or {}, trajectory=model.to_extra())
+    return checkpoint.load(checkpoint.write_raw(blob, tmp_path / 'with_trajectory.pt')), model
+
+
+def test_the_learned_root_motion_is_the_default_and_adds_the_pelvis_spread(loaded, tmp_path):
+    stamps = _grid_ns(100)
+    window = _motion((stamps - T0_NS) / 1e9, seed=4)  # walks at (0.8, 0.1, 0) m/s
+    assert Predictor(loaded).root_motion == 'held'  # no trajectory model: the pelvis is held
+    learned, model = with_trajectory(loaded, tmp_path)
+    outs = {}
+    for motion in ('learned', 'held'):
+        predictor = Predictor(learned, PredictorConfig(
+            warmup='wait', root_motion=motion, uncertainty_samples=4, adapt_uncertainty=False))
+        assert predictor.root_motion == motion
+        _feed(predictor, window, stamps)
+        torch.manual_seed(0)
+        outs[motion] = predictor.step(int(stamps[-1]))[0]
+    # The pose about the root is the same; the pelvis goes where the trajectory model says.
+    roots = window[-loaded.input_frames:, 0][None]
+    centred = (window[-loaded.input_frames:] - window[-loaded.input_frames:, :1])[None]
+    future, _ = model.predict(roots, centred)
+    held = outs['held'].forecast_m - window[-1, 0]
+    np.testing.assert_allclose(outs['learned'].forecast_m, held + future[0][:, None], atol=2e-4)
+    # After 1 s the walker is 0.81 m on; the learned pelvis follows it (its fit data never
+    # stepped sideways, this walker does a little), the held one does not.
+    moved = outs['learned'].forecast_m[59, 0] - window[-1, 0]
+    assert np.hypot(*(moved[:2] - [0.8, 0.1])) < 0.2
+    # The published spread is the pose's and the pelvis's together.
+    pose_sigma = outs['held'].uncertainty_m
+    np.testing.assert_allclose(outs['learned'].uncertainty_m,
+                               np.sqrt(pose_sigma ** 2 + 0.05 ** 2), rtol=1e-4)
 
 
 def test_features_actions_and_uncertainty(loaded):

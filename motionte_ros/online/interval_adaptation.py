@@ -99,7 +99,7 @@ class IntervalAdaptation:
 
     def remember(self, stamp_ns: int, forecast_m: np.ndarray, sigma_m: np.ndarray) -> bool:
         """
-        Keep a forecast (K, J, 3), root-relative, and its unscaled sigma (K, J); False if not due.
+        Keep a published forecast (K, J, 3) and its unscaled sigma (K, J); False if not due.
 
         Frame k of it is the pose at stamp_ns + (k + 1) frame periods.
         """
@@ -116,7 +116,7 @@ class IntervalAdaptation:
 
     def observe(self, stamp_ns: int, pose_m: np.ndarray, valid: np.ndarray) -> int:
         """
-        Score the observed root-relative pose (J, 3) against the kept forecasts; update the scale.
+        Score the observed pose (J, 3), in the forecasts' frame, against them; update the scale.
 
         valid (J,): joints observed (the root, joint 0, is never scored).
         Each kept forecast is read at the observation's time, linearly

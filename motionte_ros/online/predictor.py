@@ -41,6 +41,7 @@ from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import interpolation_weights
 from motionte_ros.models.classifier import FeatureHistory, FIXED_POSE_MEANS, normalise_input
 from motionte_ros.models.classifier import RecentMeanPose
+from motionte_ros.models import trajectory
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 from motionte_ros.online import label_filter
 from motionte_ros.online import trackers
@@ -87,8 +88,10 @@ class PredictorConfig:
     min_confidence: float = 0.0           # a joint with confidence <= this is missing
     max_abs_position_m: float = 100.0     # larger coordinates are treated as missing
     forecast_interval_s: float = 0.0      # least stamp time between two forecasts of a body
-    extrapolate_root: bool = False        # move the root on at its last velocity
-    root_velocity_window_s: float = 0.1   # span over which that velocity is measured
+    # Where the pelvis goes (models/trajectory.py): 'learned' (the checkpoint's trajectory
+    # model; 'held' if it has none, see Predictor.root_motion), 'held' or 'constant_velocity'.
+    root_motion: str = 'learned'
+    root_velocity_window_s: float = 0.1   # span over which the constant velocity is measured
     feature_layers: Tuple[str, ...] = ()  # model layers returned per body ('bottleneck', ...)
     classify: bool = False                # return action probabilities (needs a classifier)
     # Publish the label of the forward filter over classes (label_filter.py) instead of
@@ -123,6 +126,8 @@ class PredictorConfig:
             (self.mean_pose_max_frames >= 1, 'mean_pose_max_frames must be >= 1'),
             (self.max_abs_position_m > 0, 'max_abs_position_m must be > 0'),
             (self.forecast_interval_s >= 0, 'forecast_interval_s must be >= 0'),
+            (self.root_motion in trajectory.ROOT_MOTIONS,
+             f'root_motion must be one of {trajectory.ROOT_MOTIONS}'),
             (self.root_velocity_window_s > 0, 'root_velocity_window_s must be > 0'),
             (self.uncertainty_samples == 0 or self.uncertainty_samples >= 2,
              'uncertainty_samples must be 0 (off) or >= 2'),
@@ -153,8 +158,8 @@ class BodyOutput:
     stamp_ns: int                   # capture time of the newest observed frame
     frame_id: str                   # the input's frame; forecast_m is expressed in it
     frame_period_ns: int            # forecast frame k (0-based) is at stamp + (k + 1) period
-    forecast_m: np.ndarray          # (K, 24, 3) float32, root translation restored
-    uncertainty_m: Optional[np.ndarray]  # (K, 24, 3) float32 per-axis std, or None
+    forecast_m: np.ndarray          # (K, 24, 3) float32 in frame_id: pose about the forecast root
+    uncertainty_m: Optional[np.ndarray]  # (K, 24, 3) float32 per-axis std of them, or None
     features: Dict[str, np.ndarray]      # layer -> (D,) float32
     action_probabilities: Optional[np.ndarray]  # (M,) float32 calibrated, or None
     observed_m: np.ndarray          # (24, 3) newest observed pose, NaN where missing
@@ -260,13 +265,19 @@ class Predictor:
         window_s = (self.input_frames - 1) / self.fps
         self._capacity = int(math.ceil(window_s * config.max_input_rate_hz)) + 4
         self._min_step_ns = int(NS_PER_S / config.max_input_rate_hz)
-        self._period_s = 1.0 / self.fps
         # Query times of one window relative to its newest frame, (T,) seconds.
         self._query_s = (np.arange(self.input_frames) - (self.input_frames - 1)) / self.fps
         self._window_ns = int(np.floor(self._query_s[0] * NS_PER_S)) - 1  # < 0
         self._root_lag = int(np.clip(round(config.root_velocity_window_s * self.fps), 1,
                                      self.input_frames - 1))
-        self._future_k = np.arange(1, self.output_frames + 1) / self.fps  # (K,) s
+        self._trajectory = (trajectory.of_checkpoint(checkpoint)
+                            if config.root_motion == 'learned' else None)
+        # The root motion used: 'learned' falls back to 'held' without a trajectory model.
+        self.root_motion = ('held' if config.root_motion == 'learned' and self._trajectory is None
+                            else config.root_motion)
+        self._root_sigma_m = None  # (1, K, 1, 3) the pelvis's own spread, float32
+        if self._trajectory is not None:
+            self._root_sigma_m = self._check_trajectory(self._trajectory)
         clf = getattr(checkpoint, 'classifier', None)
         # input_mean 'fixed' / 'heading': the pose the classifier's input window lacks, (1, 24, 3).
         self._fixed_mean_m = (np.reshape(clf.config.fixed_mean_pose_m, (1, _J, 3))
@@ -275,6 +286,17 @@ class Predictor:
         self.counts: Counter = Counter()
         self.last_inference_s = 0.0
         self._check_model()
+
+    def _check_trajectory(self, model: trajectory.TrajectoryModel) -> np.ndarray:
+        """Return the trajectory's sigma (1, K, 1, 3); raise ValueError if it does not fit."""
+        if not (model.output_frames == self.output_frames and abs(model.fps - self.fps) < 1e-6
+                and model.config.input_frames <= self.input_frames):
+            raise ValueError(f'{self.checkpoint.path}: the trajectory model reads '
+                             f'{model.config.input_frames} frames and forecasts '
+                             f'{model.output_frames} at {model.fps:g} Hz, the model '
+                             f'{self.input_frames} -> {self.output_frames} at {self.fps:g} Hz; '
+                             'refit it (motionte trajectory) or set root_motion')
+        return model.sigma_m.astype(np.float32)[None, :, None, :]
 
     def _check_model(self) -> None:
         cfg = self.config
@@ -414,8 +436,8 @@ class Predictor:
         root = mapped[0].copy()
         centred = np.where(mapped_valid[:, None], mapped - root, 0.0)  # (24, 3)
         body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
-        if body.intervals is not None:
-            body.intervals.observe(stamp_ns, centred, mapped_valid)
+        if body.intervals is not None:  # scored in the input frame, as published
+            body.intervals.observe(stamp_ns, centred + root, mapped_valid)
         self._track_recent_mean(body, stamp_ns, centred, mapped_valid)
         body.last_seen_ns = now_ns
         self.counts['accepted'] += 1
@@ -573,17 +595,17 @@ class Predictor:
             probs = self._classify(bodies, self._classifier_features(
                 bodies, x, mean_m, valid, feats[self.checkpoint.classifier_feature]))
         actions = self._actions(bodies, probs)
-        root = roots_m[:, -1]  # (B, 3)
-        if self.config.extrapolate_root:
-            velocity = (root - roots_m[:, -1 - self._root_lag]) \
-                / (self._root_lag * self._period_s)  # (B, 3) m/s
-            future_roots = root[:, None] + self._future_k[:, None] * velocity[:, None]
-        else:
-            future_roots = np.broadcast_to(root[:, None], (len(due), self.output_frames, 3))
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
         relative = forecast + mean_m[:, None]  # about the root
-        positions = relative + future_roots[:, :, None]
-        scales = self._adapt_uncertainty(bodies, relative, spread)
+        future_roots, turned = trajectory.forecast_roots(
+            self.root_motion, roots_m, x + mean_m[:, None], self.output_frames, self._root_lag,
+            self._trajectory)
+        if turned is not None and self._trajectory.config.rotate_pose:
+            relative = trajectory.turn_poses(relative, turned).astype(np.float32)
+        positions = relative + future_roots[:, :, None].astype(np.float32)
+        if spread is not None and self._root_sigma_m is not None:
+            spread = np.sqrt(spread ** 2 + self._root_sigma_m ** 2)  # the pelvis's own added
+        scales = self._adapt_uncertainty(bodies, positions, spread)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
@@ -600,14 +622,14 @@ class Predictor:
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
 
-    def _adapt_uncertainty(self, bodies: Sequence[_Body], relative_m: np.ndarray,
+    def _adapt_uncertainty(self, bodies: Sequence[_Body], positions_m: np.ndarray,
                            spread: Optional[np.ndarray]) -> List[np.ndarray]:
-        """Return each body's sigma scale (K,); keep its forecast (root-relative) to score it."""
+        """Return each body's sigma scale (K,); keep its published forecast to score it."""
         ones = np.ones(self.output_frames, dtype=np.float32)
         if spread is None or not self.config.adapt_uncertainty:
             return [ones] * len(bodies)
         scales = []
-        for body, forecast_m, sigma_m in zip(bodies, relative_m, spread):
+        for body, forecast_m, sigma_m in zip(bodies, positions_m, spread):
             if body.intervals is None:
                 body.intervals = IntervalAdaptation(self.config.uncertainty_adaptation,
                                                     self.output_frames, self.frame_period_ns,

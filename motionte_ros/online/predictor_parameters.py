@@ -122,8 +122,10 @@ PARAMETERS: Dict[str, ParameterSpec] = {
                                'buffer', low=0.01, high=10.0),
     'warmup': _text('pad', "before a full window: 'pad' with the first frame or 'wait'",
                     choices=('pad', 'wait')),
-    'extrapolate_root': ParameterSpec(False, 'move the root on at its last velocity in '
-                                      'forecasts'),
+    'root_motion': _text('learned', "where the forecast pelvis goes: 'learned' (the "
+                         "checkpoint's trajectory model; held if it has none), 'held' or "
+                         "'constant_velocity' (its velocity over the last 0.1 s)",
+                         choices=('learned', 'held', 'constant_velocity')),
     'input_qos': _text('sensor_data', 'input QoS: sensor_data (best effort), reliable or '
                        'best_effort', choices=QOS_CHOICES),
     'output_qos': _text('reliable', 'output QoS: reliable, best_effort or sensor_data',

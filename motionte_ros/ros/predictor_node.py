@@ -189,11 +189,14 @@ class PredictorNode(LifecycleNode):
             max_bodies=p['max_bodies'], stale_timeout_s=p['stale_timeout_s'],
             max_gap_s=p['max_gap_s'], warmup=p['warmup'],
             forecast_interval_s=1.0 / p['predict_rate_hz'] if p['infer_on_input'] else 0.0,
-            extrapolate_root=p['extrapolate_root'], feature_layers=layers,
+            root_motion=p['root_motion'], feature_layers=layers,
             classify=p['classify'], smooth_labels=p['smooth_labels'],
             uncertainty_samples=p['uncertainty_samples'],
             adapt_uncertainty=p['adapt_uncertainty'],
             joint_mapping=mapping_spec(p['joint_mapping'])))
+        if self.predictor.root_motion != p['root_motion']:
+            self.get_logger().warning(f"{path} has no trajectory model (motionte trajectory): "
+                                      f"root_motion '{self.predictor.root_motion}'")
         self._params = p
         self._transforms = self._transform_source(p)
         self._up_axis = UpAxisMonitor()
