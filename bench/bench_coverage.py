@@ -20,8 +20,8 @@ Every recording of one split of the encoder's dataset (default: test) is
 streamed frame by frame at 60 Hz through the pure Predictor with Monte-Carlo
 dropout (`--samples` passes, a forecast at every `--stride-frames`-th frame)
 and each forecast whose whole future lies in the recording is scored: the
-share of true root-relative coordinates (all joints but the root) inside
-forecast +- k_p,t * sigma for each level p the checkpoint's calibration
+share of true coordinates inside forecast +- k_p,t * sigma for each level p
+the checkpoint's calibration
 states (`motionte represent calibrate`), per horizon frame.  'static' is the
 stored calibration's sigma (adapt_uncertainty off); each pair of gains is
 interval_adaptation.IntervalAdaptation run over the same stream, as the
@@ -30,6 +30,13 @@ first recording).  With --sigma-factors the stored sigma is also multiplied
 by each factor before the adaptation: a person whose errors are that much
 larger or smaller for their spread than the fit data's (select_gain: the
 rule the default was chosen by on the validation split).
+
+`--frame global` (default) scores what the Predictor publishes: positions in
+the fixed frame with the default root motion (the learned pelvis trajectory,
+its own spread added to sigma), all 24 joints, the pelvis included.
+`--frame root_relative` scores the pose about the pelvis as before the
+trajectory (root_motion held, all joints but the root, the adaptation
+replayed on root-relative poses).
 
     . .venv/env.sh && python bench/bench_coverage.py --checkpoint models/h_te_cmu.pt \\
         --data ../shared/data --split val --sigma-factors 0.7 1 1.4 \\
@@ -67,12 +74,17 @@ def load(split: str, data=None):
             for r in ds.recordings if r.split == split], float(config.fps)
 
 
-def stream(predictor: Predictor, poses_m: np.ndarray, fps: float, seed: int = 0):
+FRAMES = ('global', 'root_relative')
+
+
+def stream(predictor: Predictor, poses_m: np.ndarray, fps: float, seed: int = 0,
+           frame: str = 'global'):
     """
     Return a stream's frame indices (n,), forecasts (n, K, 24, 3) and sigmas (n, K, 24) x 2.
 
-    Forecasts root-relative; the sigmas without the adaptation's scale, then
-    as published.  The dropout masks are seeded.
+    Forecasts as published ('global') or less the last observed root; the
+    sigmas without the adaptation's scale, then as published.  The dropout
+    masks are seeded.
     """
     torch.manual_seed(seed)
     period_ns = NS_PER_S / fps
@@ -82,7 +94,7 @@ def stream(predictor: Predictor, poses_m: np.ndarray, fps: float, seed: int = 0)
         predictor.add_frame('b', stamp, 'world', skeleton.JOINT_NAMES, pose)
         for out in predictor.step(stamp):
             frames.append(i)
-            forecasts.append(out.forecast_m - pose[0])  # the root stays where it was
+            forecasts.append(out.forecast_m - (pose[0] if frame == 'root_relative' else 0.0))
             sigmas.append(out.uncertainty_m[..., 0] / out.uncertainty_scale[:, None])
             published.append(out.uncertainty_m[..., 0])
     return (np.array(frames, dtype=np.int64), np.array(forecasts), np.array(sigmas),
@@ -90,8 +102,8 @@ def stream(predictor: Predictor, poses_m: np.ndarray, fps: float, seed: int = 0)
 
 
 def adapted_scales(frames: np.ndarray, forecasts_m: np.ndarray, sigmas_m: np.ndarray,
-                   poses_m: np.ndarray, fps: float, config: IntervalAdaptationConfig
-                   ) -> np.ndarray:
+                   poses_m: np.ndarray, fps: float, config: IntervalAdaptationConfig,
+                   frame: str = 'global') -> np.ndarray:
     """Return the scale (n, K) the Predictor's IntervalAdaptation gives each forecast."""
     period_ns = NS_PER_S / fps
     adaptation = None
@@ -101,7 +113,8 @@ def adapted_scales(frames: np.ndarray, forecasts_m: np.ndarray, sigmas_m: np.nda
     for i, pose in enumerate(poses_m):
         stamp = T0_NS + int(round(i * period_ns))
         if adaptation is not None:
-            adaptation.observe(stamp, pose - pose[0], valid)
+            adaptation.observe(stamp, pose - (pose[0] if frame == 'root_relative' else 0.0),
+                               valid)
         j = at.get(i)
         if j is None:
             continue
@@ -113,14 +126,19 @@ def adapted_scales(frames: np.ndarray, forecasts_m: np.ndarray, sigmas_m: np.nda
     return scales
 
 
-def inside_counts(frames, forecasts_m, sigmas_m, poses_m, multipliers: Dict[float, np.ndarray]
-                  ) -> Dict[float, np.ndarray]:
+def scored_joints(frame: str) -> List[int]:
+    """Return the joints scored: all in the fixed frame, all but the root about it."""
+    return list(metrics.ALL_JOINTS if frame == 'global' else metrics.SCORED_JOINTS)
+
+
+def inside_counts(frames, forecasts_m, sigmas_m, poses_m, multipliers: Dict[float, np.ndarray],
+                  frame: str = 'global') -> Dict[float, np.ndarray]:
     """Return {p: coordinates inside +-k_p,t sigma (K,)} over the scored forecasts."""
     k_frames = forecasts_m.shape[1]
-    joints = list(metrics.SCORED_JOINTS)
+    joints = scored_joints(frame)
     keep = np.flatnonzero(frames + k_frames < len(poses_m))  # the whole future recorded
     future = poses_m[frames[keep, None] + 1 + np.arange(k_frames)]  # (n, K, 24, 3)
-    truth = future - future[:, :, :1]
+    truth = future - (future[:, :, :1] if frame == 'root_relative' else 0.0)
     z = (np.abs(truth - forecasts_m[keep])[:, :, joints]
          / sigmas_m[keep][:, :, joints, None])  # (n, K, J-1, 3)
     coords = len(keep) * len(joints) * 3  # per horizon frame
@@ -134,7 +152,7 @@ def scored(frames, poses_m, k_frames: int) -> int:
 
 def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[float],
         horizon_gains: Sequence[float], sigma_factors: Sequence[float], data=None,
-        max_seconds: float = 0.0) -> Dict:
+        max_seconds: float = 0.0, frame: str = 'global') -> Dict:
     """Replay a split's recordings; return the coverage of every variant."""
     stored = interval_multipliers(ckpt.extra, samples)
     k_frames = ckpt.output_frames
@@ -147,9 +165,10 @@ def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[floa
     recordings, fps = load(split, data)
     default = IntervalAdaptationConfig()
     config = PredictorConfig(uncertainty_samples=samples, adapt_uncertainty=False,
-                             forecast_interval_s=stride_frames / fps)
+                             forecast_interval_s=stride_frames / fps,
+                             root_motion='held' if frame == 'root_relative' else 'learned')
     frames_max = int(round(max_seconds * fps)) if max_seconds > 0 else None
-    coords = 3 * len(metrics.SCORED_JOINTS)
+    coords = 3 * len(scored_joints(frame))
     variants = [('static', f, None) for f in sigma_factors] + [
         (f'gain {g:g}+{h:g}/s', f, dataclasses.replace(default, gain_per_s=g,
                                                        horizon_gain_per_s=h))
@@ -161,14 +180,14 @@ def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[floa
     checked = False
     for name, poses in recordings:
         poses = poses[:frames_max]
-        frames, forecasts, sigmas, _ = stream(Predictor(ckpt, config), poses, fps)
+        frames, forecasts, sigmas, _ = stream(Predictor(ckpt, config), poses, fps, frame=frame)
         n = scored(frames, poses, k_frames)
         if not n:
             continue
         if not checked:  # the bench's replay of the adaptation is the Predictor's
             on = dataclasses.replace(config, adapt_uncertainty=True)
-            f2, _, _, published = stream(Predictor(ckpt, on), poses, fps)
-            scale = adapted_scales(frames, forecasts, sigmas, poses, fps, default)
+            f2, _, _, published = stream(Predictor(ckpt, on), poses, fps, frame=frame)
+            scale = adapted_scales(frames, forecasts, sigmas, poses, fps, default, frame)
             assert np.array_equal(f2, frames)
             np.testing.assert_allclose(published, sigmas * scale[:, :, None], rtol=1e-4)
             checked = True
@@ -176,15 +195,16 @@ def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[floa
         entry = {'name': name, 'forecasts': n, 'coverage': {}}
         for vname, factor, adaptation in variants:
             scale = (np.ones(forecasts.shape[:2]) if adaptation is None else adapted_scales(
-                frames, forecasts, factor * sigmas, poses, fps, adaptation))
+                frames, forecasts, factor * sigmas, poses, fps, adaptation, frame))
             counts = inside_counts(frames, forecasts, factor * sigmas * scale[:, :, None],
-                                   poses, multipliers)
+                                   poses, multipliers, frame)
             for p, c in counts.items():
                 totals[(vname, factor)][p] += c
             entry['coverage'][f'{vname} x{factor:g}'] = {
                 f'{p:.4f}': float(c.sum() / (n * k_frames * coords)) for p, c in counts.items()}
         per_recording.append(entry)
-    result = {'split': split, 'fps': fps, 'samples': samples, 'stride_frames': stride_frames,
+    result = {'split': split, 'frame': frame, 'root_motion': Predictor(ckpt, config).root_motion,
+              'fps': fps, 'samples': samples, 'stride_frames': stride_frames,
               'max_seconds': max_seconds, 'recordings': len(per_recording),
               'forecasts': windows, 'levels': sorted(multipliers), 'variants': [],
               'per_recording': per_recording}
@@ -224,7 +244,10 @@ def select_gain(variants: Sequence[Dict]) -> Dict:
 def format_table(result: Dict) -> str:
     """Return the coverage (%) per variant: means over the horizon, and per horizon."""
     levels = [f'{p:.4f}' for p in result['levels']]
-    lines = [f"coverage (%) of true root-relative coordinates, {result['forecasts']} forecasts "
+    what = ('positions in the fixed frame, pelvis included (root motion '
+            f"{result.get('root_motion')})" if result.get('frame', 'global') == 'global'
+            else 'root-relative coordinates')
+    lines = [f"coverage (%) of true {what}, {result['forecasts']} forecasts "
              f"of {result['recordings']} {result['split']} recordings, N = {result['samples']}",
              f"{'variant':<16}{'sigma x':>8}" + ''.join(f'{100 * float(p):>8.1f}' for p in levels)
              + '  mean |dev|  max |dev| per frame']
@@ -270,6 +293,8 @@ def main(argv=None) -> int:
                         help='data root holding cmu/INDEX.tsv (default: ../shared/data)')
     parser.add_argument('--max-seconds', type=float, default=0.0,
                         help='replay at most this much of each recording (0: all)')
+    parser.add_argument('--frame', choices=FRAMES, default='global',
+                        help="'global': the published positions (default); 'root_relative'")
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(1)
@@ -277,7 +302,7 @@ def main(argv=None) -> int:
     result = run(ckpt, args.split, args.samples, args.stride_frames, args.gains_per_s,
                  args.horizon_gains_per_s, args.sigma_factors,
                  data={'data_root': args.data} if args.data else None,
-                 max_seconds=args.max_seconds)
+                 max_seconds=args.max_seconds, frame=args.frame)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))
     if args.json:

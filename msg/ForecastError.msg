@@ -13,8 +13,14 @@ string model_name
 float32[] horizons_ms
 
 # Mean per-joint Euclidean error in millimetres at each horizon, averaged
-# over every forecast matched so far (same order as horizons_ms).
+# over every forecast matched so far (same order as horizons_ms): the pose
+# about the pelvis (root-relative, all joints but the pelvis; the offline
+# metric) unless the evaluator's root_relative parameter is false.
 float32[] mean_error_mm
+
+# The same in the forecasts' fixed frame over all joints, pelvis included:
+# where the body is against where it was forecast to be (global MPJPE).
+float32[] global_error_mm
 
 # Number of forecasts matched at each horizon.
 uint32[] counts

@@ -77,6 +77,22 @@ def test_a_forecast_is_scored_per_horizon_only_when_its_frames_have_arrived():
     np.testing.assert_allclose(matched.truth_m[-1], _truth(stamp + 60 * PERIOD_NS), atol=1e-9)
 
 
+def test_the_global_error_sees_the_pelvis_that_the_root_relative_error_leaves_out():
+    evaluator = LiveEvaluator(LiveEvalConfig(horizons_ms=(80.0, 1000.0)))
+    stamp = T0 + 12 * OBS_NS
+    _feed(evaluator, T0, stamp)
+    forecast = _forecast(stamp, shift_m=(0, 0, 0))
+    forecast += np.array([0.0, 0.024, 0.0])  # the whole body, pelvis too, 24 mm off along y
+    evaluator.add_forecast('0', 'h_te', stamp, PERIOD_NS, NAMES, forecast)
+    _feed(evaluator, stamp + OBS_NS, stamp + 130 * OBS_NS)
+    s = evaluator.summary('0', 'h_te')
+    np.testing.assert_allclose(s.mean_error_mm, [0.0, 0.0], atol=1e-6)   # about the pelvis
+    np.testing.assert_allclose(s.global_error_mm, [24.0, 24.0], atol=1e-6)  # in the room
+    # Zero velocity in the fixed frame: only the hip moves, over all 24 joints.
+    np.testing.assert_allclose(s.global_baseline_mm,
+                               [SPEED * 83.33333 / 24, SPEED * 1000.0 / 24], rtol=1e-5)
+
+
 def test_truth_between_observations_is_interpolated():
     evaluator = LiveEvaluator(LiveEvalConfig(horizons_ms=(80.0,)))
     stamp = T0 + 3 * OBS_NS + OBS_NS // 2   # between two observations

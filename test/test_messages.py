@@ -61,7 +61,7 @@ def _messages(rng):
         ActionEstimate: (conv.action_to_msg(STAMP_NS, 'world', 'b7', action), action),
         ForecastError: (conv.forecast_error_to_msg(STAMP_NS, 'world', 'b7', 'h_te',
                                                    [80, 160, 320], [10.5, 20.25, 40.0],
-                                                   [3, 2, 1]), None),
+                                                   [3, 2, 1], [30.5, 60.25, 120.0]), None),
     }
 
 
@@ -100,6 +100,8 @@ def _check(msg_type, received, expected):
         np.testing.assert_array_equal(horizons, [80, 160, 320])
         np.testing.assert_array_equal(errors, np.float32([10.5, 20.25, 40.0]))
         np.testing.assert_array_equal(counts, [3, 2, 1])
+        np.testing.assert_array_equal(np.frombuffer(received.global_error_mm, np.float32),
+                                      np.float32([30.5, 60.25, 120.0]))
 
 
 def test_every_message_round_trips_through_a_second_process(tmp_path):

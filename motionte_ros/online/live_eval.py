@@ -21,8 +21,10 @@ has arrived, the truth there is interpolated linearly between the two
 observed frames around it (`preprocess.interpolate_at`) and the error is
 MPJPE (`metrics.per_joint_error_mm`, the package's one error implementation),
 root-relative by default as in offline evaluation, so a horizon reads the
-same number live and offline.  The zero-velocity baseline (the pose at s
-held) is scored on the same targets.
+same number live and offline.  Beside it, always, the global error: the same
+distance in the forecasts' fixed frame over all joints, pelvis included
+(`global_error_mm`, the error a planner sees).  The zero-velocity baseline
+(the pose at s held, the pelvis too) is scored on the same targets.
 
 Observed frames further apart than `max_gap_s`, or going back in time (a
 loop wrap), reset the body: its pending forecasts are dropped and counted.
@@ -67,6 +69,8 @@ class ErrorSummary:
     mean_error_mm: np.ndarray       # (H,) model MPJPE per horizon, NaN where not yet scored
     counts: np.ndarray              # (H,) forecasts scored at each horizon
     baseline_error_mm: np.ndarray   # (H,) zero-velocity MPJPE on the same targets
+    global_error_mm: np.ndarray     # (H,) model MPJPE in the fixed frame, pelvis included
+    global_baseline_mm: np.ndarray  # (H,) zero-velocity (whole last pose held), the same
     frame_error_mm: np.ndarray      # (K,) model MPJPE per forecast frame
     frame_baseline_mm: np.ndarray   # (K,) zero-velocity MPJPE per forecast frame
     frame_counts: np.ndarray        # (K,)
@@ -110,6 +114,8 @@ class _Score:
         self.period_ns = period_ns
         self.sum_mm = np.zeros(num_frames)
         self.baseline_sum_mm = np.zeros(num_frames)
+        self.global_sum_mm = np.zeros(num_frames)
+        self.global_baseline_sum_mm = np.zeros(num_frames)
         self.count = np.zeros(num_frames, dtype=np.int64)
 
 
@@ -265,6 +271,10 @@ class LiveEvaluator:
                 error, baseline = self._errors(pred, truth, held, item.joint_names)
                 score.sum_mm[k] += error
                 score.baseline_sum_mm[k] += baseline
+                score.global_sum_mm[k] += metrics.per_joint_error_mm(pred, truth).mean(
+                    dim=1).numpy()
+                score.global_baseline_sum_mm[k] += metrics.per_joint_error_mm(
+                    held, truth).mean(dim=1).numpy()
                 score.count[k] += 1
                 item.truth_m[k] = truth
                 item.next_k += ready.size
@@ -298,6 +308,8 @@ class LiveEvaluator:
         with np.errstate(invalid='ignore', divide='ignore'):
             frame_error = score.sum_mm / score.count
             frame_baseline = score.baseline_sum_mm / score.count
+            frame_global = score.global_sum_mm / score.count
+            frame_global_baseline = score.global_baseline_sum_mm / score.count
         frames = [metrics.horizon_frame(ms, fps) - 1 for ms in self.config.horizons_ms]
         valid = [f for f in frames if f < len(score.count)]
         if len(valid) != len(frames):
@@ -306,7 +318,8 @@ class LiveEvaluator:
         return ErrorSummary(
             body_id=body_id, model_name=model_name, horizons_ms=self.config.horizons_ms,
             mean_error_mm=frame_error[frames], counts=score.count[frames],
-            baseline_error_mm=frame_baseline[frames], frame_error_mm=frame_error,
+            baseline_error_mm=frame_baseline[frames], global_error_mm=frame_global[frames],
+            global_baseline_mm=frame_global_baseline[frames], frame_error_mm=frame_error,
             frame_baseline_mm=frame_baseline, frame_counts=score.count.copy(),
             frame_period_ns=score.period_ns, forecasts=body.forecasts.get(model_name, 0),
             completed=body.completed.get(model_name, 0),

@@ -312,14 +312,18 @@ def action_from_msg(msg: ActionEstimate) -> Tuple[int, str, ActionLabel]:
 
 def forecast_error_to_msg(stamp_ns: int, frame_id: str, body_id: str, model_name: str,
                           horizons_ms: Sequence[float], mean_error_mm: Sequence[float],
-                          counts: Sequence[int]) -> ForecastError:
-    """Build a ForecastError message of running errors per horizon."""
+                          counts: Sequence[int],
+                          global_error_mm: Sequence[float] = ()) -> ForecastError:
+    """Build a ForecastError message of running errors per horizon (global: fixed frame)."""
     assert len(horizons_ms) == len(mean_error_mm) == len(counts), \
         'horizons, errors and counts must have one entry per horizon'
+    assert len(global_error_mm) in (0, len(horizons_ms)), \
+        'global errors must have one entry per horizon (or none)'
     return ForecastError(header=_header(stamp_ns, frame_id), body_id=body_id,
                          model_name=model_name,
                          horizons_ms=_float32_field(np.asarray(horizons_ms)),
                          mean_error_mm=_float32_field(np.asarray(mean_error_mm)),
+                         global_error_mm=_float32_field(np.asarray(global_error_mm)),
                          counts=array.array('I', [int(c) for c in counts]))
 
 

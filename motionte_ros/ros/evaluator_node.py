@@ -131,20 +131,29 @@ class EvaluatorNode(Node):
     def _publish_errors(self, now_ns: int, body_id: str, model: str):
         """Publish and log one body's errors (model and baseline); return its diagnostics."""
         s = self.evaluator.summary(body_id, model)
-        for name, errors in ((model, s.mean_error_mm), (BASELINE_NAME, s.baseline_error_mm)):
+        for name, errors, global_mm in (
+                (model, s.mean_error_mm, s.global_error_mm),
+                (BASELINE_NAME, s.baseline_error_mm, s.global_baseline_mm)):
             self.error_pub.publish(conversions.forecast_error_to_msg(
-                now_ns, self.frame_id, body_id, name, s.horizons_ms, errors, s.counts))
+                now_ns, self.frame_id, body_id, name, s.horizons_ms, errors, s.counts,
+                global_mm))
         self.history.append([round(time.monotonic() - self.start_s, 3), body_id, model,
                              _floats(s.mean_error_mm)])
         table = ' '.join(_mm(e) for e in s.mean_error_mm)
         baseline = ' '.join(_mm(e) for e in s.baseline_error_mm)
+        glob = ' '.join(_mm(e) for e in s.global_error_mm)
         self.get_logger().info(
             f'error body {body_id} {model} mm at {_horizons(s.horizons_ms)} ms: '
-            f'{table} | {BASELINE_NAME}: {baseline} | n={int(s.counts.min())}')
+            f'{table} | {BASELINE_NAME}: {baseline} | global_mm: {glob} '
+            f'| n={int(s.counts.min())}')
         values = {f'{name} {h:.0f} ms (mm)': _mm(e)
                   for name, errors in ((model, s.mean_error_mm),
                                        (BASELINE_NAME, s.baseline_error_mm))
                   for h, e in zip(s.horizons_ms, errors)}
+        values.update({f'{name} global {h:.0f} ms (mm)': _mm(e)
+                       for name, errors in ((model, s.global_error_mm),
+                                            (BASELINE_NAME, s.global_baseline_mm))
+                       for h, e in zip(s.horizons_ms, errors)})
         values.update(forecasts=str(s.forecasts), scored=str(s.completed),
                       dropped=str(s.dropped), resets=str(s.resets))
         return conversions.diagnostic_status(
@@ -160,6 +169,8 @@ class EvaluatorNode(Node):
                 bodies.setdefault(body_id, {})[model] = {
                     'horizons_ms': list(s.horizons_ms), 'mean_error_mm': _floats(s.mean_error_mm),
                     'counts': s.counts.tolist(), 'baseline_error_mm': _floats(s.baseline_error_mm),
+                    'global_error_mm': _floats(s.global_error_mm),
+                    'global_baseline_mm': _floats(s.global_baseline_mm),
                     'frame_error_mm': _floats(s.frame_error_mm),
                     'frame_baseline_mm': _floats(s.frame_baseline_mm),
                     'frame_counts': s.frame_counts.tolist(), 'frame_period_ns': s.frame_period_ns,

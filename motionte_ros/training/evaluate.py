@@ -176,6 +176,8 @@ def global_forecasts(preds: Dict[str, np.ndarray], inputs: np.ndarray, windows, 
         for motion in motions:
             roots, turned = trajectory.forecast_roots(motion, roots_in, relative_in, k, lag,
                                                       trajectories.get(name))
+            roots = roots[:, :k]  # windows may hold fewer frames than the model forecasts
+            turned = None if turned is None else turned[:, :k]
             label = name if motion == 'learned' else f'{name} ({motion} pelvis)'
             rows[label] = (trajectory.global_positions(relative, roots, turned, rotate_pose),
                            roots)

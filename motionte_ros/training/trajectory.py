@@ -17,11 +17,14 @@ Fit the learned pelvis trajectory onto a checkpoint: `motionte trajectory --chec
 
 The ridge regression of models/trajectory.py is fitted on the train split's
 windows (every trial long enough for the trajectory's input and the model's
-output, short walks included, stride 2), one fit per candidate of `GRID`;
-the candidate chosen is the one with the lowest validation score, the mean
-over the six horizons of the pelvis's ground-plane error, averaged over two
-groups of the val split: all its windows and its walking windows (so
-neither the playground trials nor the walks alone decide).  The chosen
+output, short walks included, stride 2) and the same trials slowed down
+1.5, 2 and 3 times (evaluate.everyday_windows: a pose does not tell the
+speed, so slowed copies teach the fit to read the pelvis's own velocity),
+one fit per candidate of `GRID`; the candidate chosen is the one with the
+lowest validation score, the mean over the six horizons of the pelvis's
+ground-plane error, averaged over three groups of the val split: all its
+windows, its walking windows and its everyday proxy (so neither the
+playground trials, the walks nor the slowed trials alone decide).  The chosen
 model's validation residuals per horizon become its `sigma_m`.  The model
 is written into the checkpoint's extra['trajectory'] (the rest unchanged).
 Seconds on 2 cores.
@@ -34,9 +37,12 @@ from motionte_ros import metrics
 from motionte_ros.models import trajectory
 import numpy as np
 
-# (ridge, pose_ridge) candidates, the other fields at TrajectoryConfig's defaults.
-GRID: Tuple[Tuple[float, float], ...] = tuple(
-    (r, p) for r in (1.0, 10.0, 100.0) for p in (300.0, 1000.0, 3000.0, 10000.0))
+# (ridge, pose_ridge) candidates, the other fields at TrajectoryConfig's defaults; a
+# pose_ridge of None reads no pose (TrajectoryConfig.pose False).
+GRID: Tuple[Tuple[float, Optional[float]], ...] = tuple(
+    (r, p) for r in (1.0, 10.0, 100.0) for p in (None, 300.0, 1000.0, 3000.0, 10000.0))
+SLOW_FACTORS: Tuple[float, ...] = (1.5, 2.0, 3.0)
+MAX_WINDOWS_PER_GROUP = 6000  # seeded subsample of each group (memory: 2 cores, shared host)
 FIT_STRIDE_FRAMES = 2
 VAL_STRIDE_FRAMES = 5
 
@@ -59,15 +65,26 @@ def data_config(input_frames: int, output_frames: int, data: Optional[Dict] = No
     return from_dict(DataConfig, values, where='data')
 
 
+def _some(count: int, seed: int) -> np.ndarray:
+    """Return at most MAX_WINDOWS_PER_GROUP seeded, sorted indices of `count` windows."""
+    if count <= MAX_WINDOWS_PER_GROUP:
+        return np.arange(count)
+    return np.sort(np.random.default_rng(seed).choice(count, MAX_WINDOWS_PER_GROUP,
+                                                      replace=False))
+
+
 def split_groups(dataset, split: str, stride: int) -> Dict[str, Tuple[np.ndarray, ...]]:
-    """Return {'all': arrays, 'walking': arrays} of one split's full windows."""
+    """Return {'all', 'walking', 'everyday': arrays} of one split's windows (subsampled)."""
     from motionte_ros.data import labels
+    from motionte_ros.training.evaluate import everyday_windows
     windows = dataset.windows(split, stride_frames=stride)
     every = np.arange(len(windows))
     walking = every[windows.labels == labels.class_index('walking')]
-    out = {'all': window_arrays(windows, every)}
+    out = {'all': window_arrays(windows, _some(len(windows), 0))}
     if len(walking):
-        out['walking'] = window_arrays(windows, walking)
+        out['walking'] = window_arrays(windows, walking[_some(len(walking), 1)])
+    slowed, _ = everyday_windows(dataset, split, SLOW_FACTORS)
+    out['everyday'] = window_arrays(slowed, _some(len(slowed), 2))
     return out
 
 
@@ -81,12 +98,16 @@ def fit_checkpoint_trajectory(dataset, output_frames: int, fps: float,
                               grid: Sequence[Tuple[float, float]] = GRID
                               ) -> Tuple[trajectory.TrajectoryModel, List[Dict[str, Any]]]:
     """Fit every candidate on train, choose on val; return the model and the val scores."""
-    train = split_groups(dataset, 'train', FIT_STRIDE_FRAMES)['all']
+    groups = split_groups(dataset, 'train', FIT_STRIDE_FRAMES)
+    train = tuple(np.concatenate([groups['all'][i], groups['everyday'][i]])
+                  for i in range(4))
+    del groups
     val = split_groups(dataset, 'val', VAL_STRIDE_FRAMES)
     frames = [metrics.horizon_frame(ms, fps) - 1 for ms in metrics.HORIZONS_MS]
     scores, best = [], None
     for ridge, pose_ridge in grid:
-        config = trajectory.TrajectoryConfig(ridge=ridge, pose_ridge=pose_ridge)
+        config = (trajectory.TrajectoryConfig(ridge=ridge, pose=False) if pose_ridge is None
+                  else trajectory.TrajectoryConfig(ridge=ridge, pose_ridge=pose_ridge))
         model = trajectory.fit(config, *train, fps=fps)
         groups = {name: pelvis_curve_mm(model, arrays)[frames] for name, arrays in val.items()}
         score = float(np.mean([curve.mean() for curve in groups.values()]))
@@ -97,8 +118,9 @@ def fit_checkpoint_trajectory(dataset, output_frames: int, fps: float,
     model = best[1]
     predicted, _ = model.predict(val['all'][0], val['all'][1])
     model.sigma_m = trajectory.residual_sigma_m(predicted, val['all'][2])
-    model.info = {'fitted_on': 'train split', 'train_windows': int(len(train[0])),
-                  'chosen_on': 'val split: all windows and walking windows',
+    model.info = {'fitted_on': f'train split, as recorded and slowed {SLOW_FACTORS}',
+                  'train_windows': int(len(train[0])),
+                  'chosen_on': 'val split: all windows, walking windows, everyday proxy',
                   'val_windows': {g: int(len(a[0])) for g, a in val.items()},
                   'data_fingerprint': dataset.fingerprint, 'val_score_mm': best[0]}
     return model, scores
@@ -125,9 +147,10 @@ def main(argv=None) -> int:
                                         {'data_root': args.data} if args.data else None))
     model, scores = fit_checkpoint_trajectory(dataset, ckpt.output_frames, ckpt.fps)
     for row in scores:
-        print(f"ridge {row['ridge']:g} pose_ridge {row['pose_ridge']:g}: "
+        print(f"ridge {row['ridge']:g} pose_ridge {row['pose_ridge']}: "
               f"val score {row['val_score_mm']:.1f} mm")
-    print(f'chosen: ridge {model.config.ridge:g} pose_ridge {model.config.pose_ridge:g}')
+    print(f'chosen: ridge {model.config.ridge:g} pose {model.config.pose} '
+          f'pose_ridge {model.config.pose_ridge:g}')
     blob = checkpoint.read_raw(args.checkpoint)
     extra = dict(blob.get('extra') or {})
     extra['trajectory'] = dict(model.to_extra(), info=dict(model.info, val_scores=scores))
