@@ -157,3 +157,27 @@ def test_the_replay_node_names_its_parameters(outside, tmp_path):
     with node_process(args + ['-p', f'asf_path:={asf}', '-p', 'fps:=-1.0'], log) as proc:
         assert proc.wait(timeout=60) == 1
     assert 'fps must be >= 0' in log.read_text()
+
+
+def test_the_demo_table_and_figure_show_global_error_beside_the_pose_error(tmp_path):
+    import numpy as np
+    from motionte_ros.body import skeleton
+    pose = np.array(skeleton.rest_pose_m())
+    m = {'horizons_ms': [80.0, 1000.0], 'mean_error_mm': [10.0, 50.0],
+         'baseline_error_mm': [12.0, 60.0], 'global_error_mm': [15.0, 120.0],
+         'global_baseline_mm': [30.0, 800.0], 'counts': [3, 1],
+         'frame_error_mm': [10.0] * 60, 'frame_baseline_mm': [12.0] * 60,
+         'frame_period_ns': 16_666_667, 'forecasts': 4, 'completed': 1, 'dropped': 0,
+         'resets': 0}
+    report = {'bodies': {'b': {'h_te': m}}, 'counts': {'skeletons': 1, 'forecasts': 4,
+                                                       'actions': 0},
+              'last_matched': {'b': {'forecast_m': np.repeat(pose[None], 60, 0).tolist(),
+                                     'truth_m': np.repeat(pose[None], 60, 0).tolist(),
+                                     'frame_period_ns': 16_666_667}}}
+    table = demo.summary_table(report)
+    rows = {line.split()[0] + ' ' + line.split()[1]: line.split()[2:]
+            for line in table.splitlines() if 'mm ' in line}
+    assert rows['h_te global_mm'] == ['15.0', '120.0']
+    assert rows['zero_velocity global_mm'] == ['30.0', '800.0']
+    assert rows['h_te pose_mm'] == ['10.0', '50.0']
+    assert demo.plot_report(report, tmp_path / 'd.png').read_bytes()[:4] == b'\x89PNG'

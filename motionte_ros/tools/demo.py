@@ -210,12 +210,18 @@ def summary_table(report: dict) -> str:
     for body, models in report['bodies'].items():
         for model, m in models.items():
             horizons = m['horizons_ms']
-            lines.append(f'body {body}: live MPJPE, root-relative')
-            lines.append(f'  {"horizon (ms)":>20s} ' + ' '.join(f'{h:7.0f}' for h in horizons))
-            for name, key in ((model, 'mean_error_mm'), ('zero_velocity', 'baseline_error_mm')):
-                lines.append(f'  {name + " (mm)":>20s} '
+            lines.append(f'body {body}: live MPJPE, pose_mm root-relative, global_mm in the '
+                         f'fixed frame (pelvis included)')
+            lines.append(f'  {"horizon (ms)":>26s} ' + ' '.join(f'{h:7.0f}' for h in horizons))
+            for name, key in ((f'{model} pose_mm', 'mean_error_mm'),
+                              ('zero_velocity pose_mm', 'baseline_error_mm'),
+                              (f'{model} global_mm', 'global_error_mm'),
+                              ('zero_velocity global_mm', 'global_baseline_mm')):
+                if key not in m:
+                    continue
+                lines.append(f'  {name:>26s} '
                              + ' '.join('      -' if v is None else f'{v:7.1f}' for v in m[key]))
-            lines.append(f'  {"forecasts scored":>20s} '
+            lines.append(f'  {"forecasts scored":>26s} '
                          + ' '.join(f'{c:7d}' for c in m['counts']))
             lines.append(f'  forecasts {m["forecasts"]}, scored at every frame {m["completed"]}, '
                          f'dropped {m["dropped"]} (the body was reset {m["resets"]} times: '
@@ -267,9 +273,14 @@ def plot_report(report: dict, path: Path, panels: int = 6) -> Path:
         for key, label, style in (('frame_error_mm', model, '-'),
                                   ('frame_baseline_mm', 'zero_velocity', '--')):
             values = np.array([np.nan if v is None else v for v in m[key]], dtype=float)
-            ax.plot(ms, values, style, label=label)
+            ax.plot(ms, values, style, label=f'{label} pose_mm')
+        for key, label, style in (('global_error_mm', model, 'o-'),
+                                  ('global_baseline_mm', 'zero_velocity', 's--')):
+            if key in m:
+                values = np.array([np.nan if v is None else v for v in m[key]], dtype=float)
+                ax.plot(m['horizons_ms'], values, style, label=f'{label} global_mm')
     ax.set_xlabel('forecast horizon (ms)')
-    ax.set_ylabel('live MPJPE (mm), root-relative')
+    ax.set_ylabel('live MPJPE (mm): pose_mm root-relative, global_mm fixed frame')
     ax.grid(True, alpha=0.3)
     ax.legend()
     figure.suptitle(f'body {body}: forecast against truth, and the running error', fontsize=11)
