@@ -187,6 +187,11 @@ def test_shipped_model_describes_itself():
     assert clf.unknown_label == 'unknown' and 0 < clf.unknown_threshold < 1
     assert clf.temperature > 0 and loaded.metrics['classifier']['test_other_unknown_rate'] >= 0.8
     assert uncertainty.interval_multipliers(loaded.extra, 8) is not None
+    # The learned pelvis trajectory (motionte trajectory), the Predictor's default root motion.
+    from motionte_ros.models import trajectory
+    model = trajectory.of_checkpoint(loaded)
+    assert model is not None and model.output_frames == 100 and model.config.input_frames <= 10
+    assert model.sigma_m.shape == (100, 3) and 0 < model.sigma_m[4, 0] < model.sigma_m[59, 0]
     assert path.stat().st_size < 20 * 1024 * 1024
     x = torch.zeros(1, 10, skeleton.NUM_JOINTS, 3)
     assert loaded.model(x).shape == (1, 100, skeleton.NUM_JOINTS, 3)

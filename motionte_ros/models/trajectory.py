@@ -56,6 +56,9 @@ class TrajectoryConfig:
     ridge: float = 10.0                      # L2 weight on the standardised root features
     pose_ridge: float = 1000.0               # L2 weight on the standardised pose features
     rotate_pose: bool = False                # turn the pose forecast by the heading change
+    # Scale the pose features by the pelvis's speed over the longest lag (m/s): a still
+    # pelvis is then forecast from its own motion alone, whatever the pose looks like.
+    gate_pose: bool = False
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
@@ -134,8 +137,13 @@ def features(config: TrajectoryConfig, roots_m: np.ndarray, relative_m: np.ndarr
     if config.pose:
         facing = rotate_z(relative_m, -heading[:, None, None])
         lag = max(config.lags)
-        parts += [facing[:, -1].reshape(len(last), -1),
-                  (facing[:, -1] - facing[:, -1 - lag]).reshape(len(last), -1) / lag]
+        pose = np.concatenate([facing[:, -1].reshape(len(last), -1),
+                               (facing[:, -1] - facing[:, -1 - lag]).reshape(len(last), -1)
+                               / lag], axis=1)
+        if config.gate_pose:
+            speed = np.hypot(*(last - roots_m[:, -1 - lag])[:, :2].T) / lag  # m per frame
+            pose = pose * speed[:, None]
+        parts.append(pose)
     return np.concatenate(parts, axis=1), heading
 
 

@@ -37,10 +37,12 @@ from motionte_ros import metrics
 from motionte_ros.models import trajectory
 import numpy as np
 
-# (ridge, pose_ridge) candidates, the other fields at TrajectoryConfig's defaults; a
-# pose_ridge of None reads no pose (TrajectoryConfig.pose False).
-GRID: Tuple[Tuple[float, Optional[float]], ...] = tuple(
-    (r, p) for r in (1.0, 10.0, 100.0) for p in (None, 300.0, 1000.0, 3000.0, 10000.0))
+# (ridge, pose_ridge, gate_pose) candidates, the other fields at TrajectoryConfig's
+# defaults; a pose_ridge of None reads no pose (TrajectoryConfig.pose False).
+GRID: Tuple[Tuple[float, Optional[float], bool], ...] = tuple(
+    [(r, None, False) for r in (1.0, 10.0)]
+    + [(r, p, g) for r in (1.0, 10.0) for g in (False, True)
+       for p in (100.0, 300.0, 1000.0, 3000.0, 10000.0)])
 SLOW_FACTORS: Tuple[float, ...] = (1.5, 2.0, 3.0)
 MAX_WINDOWS_PER_GROUP = 6000  # seeded subsample of each group (memory: 2 cores, shared host)
 FIT_STRIDE_FRAMES = 2
@@ -95,7 +97,7 @@ def pelvis_curve_mm(model: trajectory.TrajectoryModel, arrays) -> np.ndarray:
 
 
 def fit_checkpoint_trajectory(dataset, output_frames: int, fps: float,
-                              grid: Sequence[Tuple[float, float]] = GRID
+                              grid: Sequence[Tuple[float, Optional[float], bool]] = GRID
                               ) -> Tuple[trajectory.TrajectoryModel, List[Dict[str, Any]]]:
     """Fit every candidate on train, choose on val; return the model and the val scores."""
     groups = split_groups(dataset, 'train', FIT_STRIDE_FRAMES)
@@ -105,13 +107,15 @@ def fit_checkpoint_trajectory(dataset, output_frames: int, fps: float,
     val = split_groups(dataset, 'val', VAL_STRIDE_FRAMES)
     frames = [metrics.horizon_frame(ms, fps) - 1 for ms in metrics.HORIZONS_MS]
     scores, best = [], None
-    for ridge, pose_ridge in grid:
+    for ridge, pose_ridge, gate in grid:
         config = (trajectory.TrajectoryConfig(ridge=ridge, pose=False) if pose_ridge is None
-                  else trajectory.TrajectoryConfig(ridge=ridge, pose_ridge=pose_ridge))
+                  else trajectory.TrajectoryConfig(ridge=ridge, pose_ridge=pose_ridge,
+                                                   gate_pose=gate))
         model = trajectory.fit(config, *train, fps=fps)
         groups = {name: pelvis_curve_mm(model, arrays)[frames] for name, arrays in val.items()}
         score = float(np.mean([curve.mean() for curve in groups.values()]))
-        scores.append({'ridge': ridge, 'pose_ridge': pose_ridge, 'val_score_mm': score,
+        scores.append({'ridge': ridge, 'pose_ridge': pose_ridge, 'gate_pose': gate,
+                       'val_score_mm': score,
                        **{f'val_{g}_mm': c.tolist() for g, c in groups.items()}})
         if best is None or score < best[0]:
             best = (score, model)
@@ -147,10 +151,11 @@ def main(argv=None) -> int:
                                         {'data_root': args.data} if args.data else None))
     model, scores = fit_checkpoint_trajectory(dataset, ckpt.output_frames, ckpt.fps)
     for row in scores:
-        print(f"ridge {row['ridge']:g} pose_ridge {row['pose_ridge']}: "
+        print(f"ridge {row['ridge']:g} pose_ridge {row['pose_ridge']} gate_pose "
+              f"{row['gate_pose']}: "
               f"val score {row['val_score_mm']:.1f} mm")
     print(f'chosen: ridge {model.config.ridge:g} pose {model.config.pose} '
-          f'pose_ridge {model.config.pose_ridge:g}')
+          f'pose_ridge {model.config.pose_ridge:g} gate_pose {model.config.gate_pose}')
     blob = checkpoint.read_raw(args.checkpoint)
     extra = dict(blob.get('extra') or {})
     extra['trajectory'] = dict(model.to_extra(), info=dict(model.info, val_scores=scores))
