@@ -28,7 +28,9 @@ and its recent change, both turned to face +X.  The model is plain data
 (training/trajectory.py fits it), with its validation residuals per horizon
 (`sigma_m`), the pelvis's own spread added to the published uncertainty.
 
-Pure numpy: the online predictor and the offline scoring share it.
+Numpy, and torch for the one matrix product (torch's thread setting holds; numpy's
+BLAS would spread a 10-body product over every core of a busy host, 5-10 times
+slower): the online predictor and the offline scoring share it.
 """
 
 from dataclasses import dataclass
@@ -37,6 +39,7 @@ from typing import Any, Dict, Optional, Tuple
 from motionte_ros.body import skeleton
 from motionte_ros.models.classifier import LATERAL_PAIRS, MIN_LATERAL_M
 import numpy as np
+import torch
 
 ROOT_MOTIONS: Tuple[str, ...] = ('learned', 'held', 'constant_velocity')
 FORMAT = 'motionte_trajectory'
@@ -173,6 +176,7 @@ class TrajectoryModel:
         if self.weights.shape != (self.mean.size + 1, 4 * self.output_frames):
             raise ValueError(f'trajectory weights {self.weights.shape} do not fit '
                              f'{self.mean.size} features and {self.output_frames} frames')
+        self._weights_t = torch.from_numpy(self.weights.astype(np.float32))
         self.sigma_m = (np.zeros((self.output_frames, 3)) if sigma_m is None
                         else np.asarray(sigma_m, dtype=np.float64).reshape(-1, 3))
         self.info = dict(info or {})
@@ -182,7 +186,8 @@ class TrajectoryModel:
         """Return future pelvis positions (B, K, 3) and heading changes (B, K) of windows."""
         x, heading = features(self.config, roots_m, relative_m)
         z = np.concatenate([(x - self.mean) / self.scale, np.ones((len(x), 1))], axis=1)
-        out = z @ self.weights
+        with torch.inference_mode():
+            out = (torch.from_numpy(z.astype(np.float32)) @ self._weights_t).double().numpy()
         k = self.output_frames
         moved = rotate_z(out[:, :3 * k].reshape(len(x), k, 3), heading[:, None])
         last = np.asarray(roots_m, dtype=np.float64)[:, -1:]
