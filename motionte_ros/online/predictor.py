@@ -39,9 +39,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros.body import skeleton
 from motionte_ros.data.preprocess import interpolation_weights
+from motionte_ros.models import trajectory
 from motionte_ros.models.classifier import FeatureHistory, FIXED_POSE_MEANS, normalise_input
 from motionte_ros.models.classifier import RecentMeanPose
-from motionte_ros.models import trajectory
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 from motionte_ros.online import label_filter
 from motionte_ros.online import trackers

@@ -195,8 +195,8 @@ class PredictorNode(LifecycleNode):
             adapt_uncertainty=p['adapt_uncertainty'],
             joint_mapping=mapping_spec(p['joint_mapping'])))
         if self.predictor.root_motion != p['root_motion']:
-            self.get_logger().warning(f"{path} has no trajectory model (motionte trajectory): "
-                                      f"root_motion '{self.predictor.root_motion}'")
+            self.get_logger().warning(f'{path} has no trajectory model (motionte trajectory): '
+                                      f'root_motion {self.predictor.root_motion}')
         self._params = p
         self._transforms = self._transform_source(p)
         self._up_axis = UpAxisMonitor()

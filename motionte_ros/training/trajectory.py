@@ -131,15 +131,15 @@ def fit_checkpoint_trajectory(dataset, output_frames: int, fps: float,
 
 
 def main(argv=None) -> int:
-    """Run `motionte trajectory --checkpoint A.pt [--output B.pt] [--data DIR]`."""
+    """Run `motionte trajectory --checkpoint A.pt [--output B.pt] [--data DIR] [...]`."""
     parser = argparse.ArgumentParser(prog='motionte trajectory',
                                      description=__doc__.split('\n')[1])
     parser.add_argument('--checkpoint', required=True, help='checkpoint to add the model to')
     parser.add_argument('--output', help='write here instead of over the checkpoint')
-    parser.add_argument('--data', metavar='DIR', help='data root holding cmu/INDEX.tsv')
+    from motionte_ros.data.dataset import add_data_arguments, build_dataset, data_arguments
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     args = parser.parse_args(argv)
     from motionte_ros import cpu
-    from motionte_ros.data.dataset import build_dataset
     from motionte_ros.models import checkpoint
     cpu.use_cpu(2)
     ckpt = checkpoint.load(args.checkpoint)
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
         raise ValueError(f'the trajectory reads {config.input_frames} frames, the model '
                          f'observes {ckpt.input_frames}')
     dataset = build_dataset(data_config(config.input_frames, ckpt.output_frames,
-                                        {'data_root': args.data} if args.data else None))
+                                        data_arguments({}, args)))
     model, scores = fit_checkpoint_trajectory(dataset, ckpt.output_frames, ckpt.fps)
     for row in scores:
         print(f"ridge {row['ridge']:g} pose_ridge {row['pose_ridge']} gate_pose "
