@@ -43,7 +43,8 @@ from typing import Dict
 from motionte_ros import cpu, metrics
 from motionte_ros.config import write_json
 from motionte_ros.data import labels
-from motionte_ros.data.dataset import build_dataset, DataConfig
+from motionte_ros.data.dataset import add_data_arguments, build_dataset, data_arguments
+from motionte_ros.data.dataset import DataConfig
 from motionte_ros.models import checkpoint, trajectory
 from motionte_ros.training import evaluate
 from motionte_ros.training.trajectory import data_config
@@ -149,7 +150,7 @@ def run(args) -> Dict:
     model = trajectory.of_checkpoint(ckpt)
     if model is None:
         raise SystemExit(f'{args.checkpoint} has no trajectory model (motionte trajectory)')
-    data = {'data_root': args.data} if args.data else None
+    data = data_arguments({}, args)
     fps = ckpt.fps
     horizons = metrics.HORIZONS_MS
     results = {'checkpoint': args.checkpoint, 'split': args.split, 'fps': fps,
@@ -191,7 +192,7 @@ def main(argv=None) -> int:
     """Print the tables and write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     parser.add_argument('--checkpoint', default='models/h_te_cmu.pt')
-    parser.add_argument('--data', help='data root holding cmu/INDEX.tsv')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--split', default='test', choices=('test', 'val'))
     parser.add_argument('--speed-change-m-s', type=float, default=0.3)
     parser.add_argument('--heading-change-deg', type=float, default=30.0)

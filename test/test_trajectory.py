@@ -163,3 +163,33 @@ def test_evaluate_scores_global_error_beside_the_pose_error(tmp_path):
     assert results['models']['cv']['pose_mm'] == results['models']['cv']['average']
     table = evaluate.format_table(results)
     assert 'global MPJPE' in table and 'pose_mm' in table and 'cv (held pelvis)' in table
+
+
+def test_the_trajectory_bench_scores_every_row_on_windows_with_their_pelvis(tmp_path):
+    import importlib.util
+    from types import SimpleNamespace
+    from motionte_ros.models import registry
+    path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_trajectory.py'
+    spec = importlib.util.spec_from_file_location('bench_trajectory', path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    windows = fixture_dataset(tmp_path).windows('train')
+    every = np.arange(len(windows))
+    roots_in, roots_out = windows.gather_roots(every)
+    x, y = windows.gather(every)
+    mean = windows.gather_mean_poses(every)[:, None]
+    model = trajectory.fit(trajectory.TrajectoryConfig(pose=False, input_frames=5, lags=(1, 4),
+                                                       heading_frames=2),
+                           roots_in[:, -5:], x[:, -5:] + mean, roots_out, y + mean, fps=60.0)
+    ckpt = SimpleNamespace(input_frames=10, model=registry.build(
+        'zero_velocity', {'input_frames': 10, 'output_frames': 10}))
+    mask = bench.turn_or_stop(windows, every, 60.0, 0.3, 30.0, 10)
+    assert mask.shape == (len(windows),)
+    result = bench.score_set(ckpt, model, windows, every, 60.0, (80, 160), mask)
+    assert [row for row, _ in bench.ROWS] == list(result)
+    # The model is zero velocity: with the pelvis held it is holding the last pose.
+    held, hold = result['model (held pelvis)']['all'], result['zero_velocity']['all']
+    assert held['global_mm'][160] == pytest.approx(hold['global_mm'][160])
+    assert held['windows'] == len(windows) and hold['global_mm'][160] > 0
+    # The learned pelvis fitted on these very windows beats holding it.
+    assert result['model']['all']['pelvis_mm'][160] < held['pelvis_mm'][160]
