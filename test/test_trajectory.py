@@ -193,3 +193,18 @@ def test_the_trajectory_bench_scores_every_row_on_windows_with_their_pelvis(tmp_
     assert held['windows'] == len(windows) and hold['global_mm'][160] > 0
     # The learned pelvis fitted on these very windows beats holding it.
     assert result['model']['all']['pelvis_mm'][160] < held['pelvis_mm'][160]
+
+
+def test_a_still_pelvis_is_forecast_from_its_own_motion_whatever_the_pose_with_gate_pose():
+    roots, poses, _ = walkers(300, seed=3)
+    fits = {gate: trajectory.fit(trajectory.TrajectoryConfig(gate_pose=gate, pose_ridge=1.0),
+                                 roots[:, :10], poses[:, :10], roots[:, 10:], poses[:, 10:],
+                                 fps=60.0) for gate in (False, True)}
+    still = np.repeat(roots[:2, 9:10], 10, axis=1)       # two bodies standing still
+    pose = np.repeat(poses[:2, 9:10], 10, axis=1).copy()
+    other = pose.copy()
+    other[:, :, 10:] += 0.1                                # the same bodies, other poses
+    for gate, fit in fits.items():
+        a, _ = fit.predict(still, pose)
+        b, _ = fit.predict(still, other)
+        assert np.allclose(a, b, atol=1e-6) == gate
