@@ -67,6 +67,8 @@ CASES = [
     ('represent calibrate --checkpoint {bad}/text.pt', 'text.pt'),
     ('classifier --checkpoint {bad}/text.pt', 'text.pt'),
     ('classifier --checkpoint {ckpt} --config {bad}/unknown.yaml', 'unknown keys'),
+    ('trajectory --checkpoint {bad}/text.pt', 'text.pt'),
+    ('trajectory --checkpoint {ckpt} --data {bad}/nowhere', '--data'),
 ]
 
 
