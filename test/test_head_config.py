@@ -61,11 +61,23 @@ def test_every_encoder_config_holds_the_head_once_and_repeats_none_of_it():
         assert not set(fields) & set(HEAD_FIELDS), name
 
 
+def _weights_sha256(path: Path) -> str:
+    """Return the digest of a checkpoint's encoder weights (names and values, not extras)."""
+    state = torch.load(path, map_location='cpu', weights_only=True)['state_dict']
+    digest = hashlib.sha256()
+    for name in sorted(state):
+        digest.update(name.encode())
+        digest.update(state[name].numpy().tobytes())
+    return digest.hexdigest()
+
+
 def test_todays_shipped_checkpoint_loads_into_the_head_with_identical_outputs():
     recorded = np.load(FIXTURES / 'h_te_cmu_outputs.npz')
-    if hashlib.sha256(SHIPPED.read_bytes()).hexdigest() != str(recorded['sha256']):
-        pytest.skip('models/h_te_cmu.pt is not the file the fixture was recorded from (a '
-                    'retrained model); the pre-HeadConfig fixtures below still check loading')
+    # The encoder's weights, not the file: 0.6.0 added the trajectory model to the file.
+    if _weights_sha256(SHIPPED) != str(recorded['weights_sha256']):
+        pytest.skip('models/h_te_cmu.pt holds other encoder weights than the fixture was '
+                    'recorded from (a retrained model); the pre-HeadConfig fixtures below '
+                    'still check loading')
     loaded = checkpoint.load(SHIPPED)
     flat = _flat_file_config(SHIPPED)
     assert 'head' not in flat and set(HEAD_FIELDS) <= set(flat)  # written before HeadConfig
