@@ -16,7 +16,8 @@
 
 from motionte_ros.online.diagnostics import (ERROR, foreign_publishers, FrequencyStatus,
                                              HealthConfig, OK, PredictorHealth, RecentCounts,
-                                             STALE, TimeStampStatus, WARN)
+                                             ResetRate, sim_clock_check, STALE,
+                                             TimeStampStatus, WARN)
 import pytest
 
 
@@ -223,3 +224,49 @@ def test_bad_health_config_is_refused():
         HealthConfig(min_input_hz=50.0, max_input_hz=30.0)
     with pytest.raises(ValueError, match='diagnostics_window_s'):
         HealthConfig(window_s=0.0)
+
+
+def test_a_body_reset_more_than_a_few_times_a_second_warns_by_id():
+    rate = ResetRate(max_resets=6, window_s=2.0)
+    for i in range(6):  # 3 a second: a jittery tracker, not flagged
+        rate.reset('a', 'reset_gap', i / 3)
+    assert rate.flagged(2.0) == {}
+    for i in range(60):  # a second publisher with another frame_id: 30 a second
+        rate.reset('b', 'reset_frame_id', 2.0 + i / 30)
+    assert rate.flagged(4.0) == {'b': (7, 'reset_frame_id')}  # at most max_resets + 1 kept
+    assert rate.flagged(6.1) == {}  # over once the other publisher stops
+    health = PredictorHealth(HealthConfig(window_s=3.0), now_s=0.0)
+    for i in range(20):
+        health.body_reset('real', 'reset_backwards', 1.0 + i / 20)
+    _feed(health, ['real'], 30, 0, 2)
+    s = health.statuses(2.0, {'accepted': 60, 'reset_backwards': 20})['predictor']
+    assert s.level == WARN and "body 'real' 7 times in 2 s (last: reset_backwards)" in s.message
+    assert s.values['bodies_reset_too_often'] == '1'
+    health.forget('real')
+    assert health.statuses(2.5, {'accepted': 60})['predictor'].values[
+        'bodies_reset_too_often'] == '0'
+
+
+def test_simulated_time_without_a_clock_is_an_error_and_a_stopped_clock_warns():
+    assert sim_clock_check(10.0, None, 1.0).level == ERROR
+    assert 'no /clock received' in sim_clock_check(10.0, None, 1.0).message
+    assert '3 /clock messages refused' in sim_clock_check(10.0, None, 1.0, refused=3).message
+    assert sim_clock_check(10.0, 9.5, 1.0) is None
+    stopped = sim_clock_check(10.0, 7.0, 1.0)
+    assert stopped.level == WARN and 'no /clock for 3.0 s' in stopped.message
+    health = PredictorHealth(HealthConfig(window_s=3.0), now_s=0.0)
+    _feed(health, ['a'], 30, 0, 1)
+    s = health.statuses(1.0, {'accepted': 30}, clock=sim_clock_check(1.0, None, 1.0))
+    assert s['predictor'].level == ERROR and 'use_sim_time' in s['predictor'].message
+
+
+def test_a_forecast_that_was_not_finite_is_an_error_for_one_window():
+    health = PredictorHealth(HealthConfig(window_s=3.0), now_s=0.0)
+    _feed(health, ['a'], 30, 0, 1)
+    s = health.statuses(1.0, {'accepted': 30, 'drop/non_finite_forecast': 30})['predictor']
+    assert s.level == ERROR and '30 forecasts not finite (dropped)' in s.message
+    for second in range(2, 6):
+        _feed(health, ['a'], 30, second - 1, second)
+        s = health.statuses(float(second), {'accepted': 30 * second,
+                                            'drop/non_finite_forecast': 30})['predictor']
+    assert s.level == OK, s.message

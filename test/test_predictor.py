@@ -509,3 +509,25 @@ def test_a_real_120_hz_capture_is_streamed_like_the_offline_pipeline(loaded):
         x = torch.from_numpy((centred - mean_m)[None].astype(np.float32))
         expected = loaded.model(x)[0].double().numpy() + mean_m + rec.positions_m[-1, :1]
     np.testing.assert_allclose(out.forecast_m, expected, atol=1e-5)
+
+
+def test_a_forecast_that_is_not_finite_is_dropped_and_counted_never_returned(loaded):
+    # Weights that passed every check yet overflow (or a model gone bad): NaN out.
+    broken = copy.deepcopy(loaded)
+    last = [p for p in broken.model.parameters() if p.dim() == 1][-1]  # the output bias
+    with torch.no_grad():
+        last.fill_(float('nan'))
+    predictor = Predictor(broken, PredictorConfig(feature_layers=('bottleneck',)))
+    stamps = _grid_ns(30)
+    for body in ('a', 'b'):
+        _feed(predictor, _motion((stamps - T0_NS) / 1e9), stamps, body=body)
+    assert predictor.step(int(stamps[-1])) == []
+    counters = predictor.counters()
+    assert counters['drop/non_finite_forecast'] == 2 and counters.get('forecasts', 0) == 0
+    assert predictor.step(int(stamps[-1])) == []  # not retried until the body's next frame
+    assert predictor.counters()['drop/non_finite_forecast'] == 2
+    # The same frames through the sound model: forecast.
+    sound = Predictor(loaded, PredictorConfig(feature_layers=('bottleneck',)))
+    _feed(sound, _motion((stamps - T0_NS) / 1e9), stamps, body='a')
+    (out,) = sound.step(int(stamps[-1]))
+    assert np.isfinite(out.forecast_m).all() and 'drop/non_finite_forecast' not in sound.counts

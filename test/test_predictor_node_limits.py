@@ -189,6 +189,11 @@ def test_hostile_parameters_leave_the_node_unconfigured_with_one_line(tmp_path, 
         'markers_rate_hz: .inf': 'markers_rate_hz = inf is outside its range [0, 250]',
         'marker_horizons_ms: [' + ', '.join(['100.0'] * 10000) + ']':
             'marker_horizons_ms has 10000 entries; it takes 1 to 16',
+        # rcl reads an empty list as no value (a TypeError traceback before).
+        'predict_rate_hz: []': 'predict_rate_hz has no value (an empty list [] in a params',
+        'marker_horizons_ms: []': 'marker_horizons_ms has no value (an empty list []',
+        'input_topic: []': 'input_topic has no value (an empty list [] in a params file?); '
+                           'it takes a string',
     }
     procs, logs = {}, {}
     for i, (line, expected) in enumerate(cases.items()):  # started together: each imports torch

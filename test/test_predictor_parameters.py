@@ -85,3 +85,13 @@ def test_strings_choices_and_mappings():
         'num_threads = 100000 is outside its range [1, 64]'
     assert validate_parameter('predict_rate_hz', 1e-300) == \
         'predict_rate_hz = 1e-300 is outside its range [0.1, 250]'
+
+
+def test_no_value_and_wrong_kinds_are_refused_in_one_line():
+    # rcl reads an empty list ([]) in a params file as no value (None).
+    for name in PARAMETERS:
+        reason = validate_parameter(name, None)
+        assert reason.startswith(f'{name} has no value'), reason
+    assert validate_parameter('joint_mapping', [True]) == 'joint_mapping takes a string, got list'
+    assert validate_parameter('marker_horizons_ms', ['a']) == \
+        "marker_horizons_ms[0] = 'a': marker_horizons_ms takes a list of numbers"

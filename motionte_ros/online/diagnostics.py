@@ -214,6 +214,65 @@ class HealthConfig:
                 raise ValueError(f'HealthConfig: {message}')
 
 
+def sim_clock_check(now_s: float, last_clock_s: Optional[float], timeout_s: float,
+                    refused: int = 0) -> Optional[Status]:
+    """
+    Return the problem of a node on simulated time (use_sim_time), None if it has none.
+
+    last_clock_s: monotonic arrival of the newest /clock message (None: none yet);
+    refused: /clock messages refused (a time rclpy cannot take).  No /clock at
+    all is an ERROR (the node's time stands at zero: nothing is forecast); a
+    /clock that stopped for more than `timeout_s` a WARN (a paused player).
+    """
+    if last_clock_s is None:
+        return Status(ERROR, 'use_sim_time is true but no /clock received: nothing is '
+                             'forecast until a clock is published (or start with '
+                             'use_sim_time false)' + (f'; {refused} /clock messages refused'
+                                                      if refused else ''))
+    if now_s - last_clock_s > timeout_s:
+        return Status(WARN, f'use_sim_time is true and no /clock for '
+                            f'{now_s - last_clock_s:.1f} s')
+    return None
+
+
+class ResetRate:
+    """
+    Bodies reset too often: more than `max_resets` in the last `window_s` (by id).
+
+    A body resets on a frame_id change or an older stamp (predictor.RESET_REASONS);
+    many resets a second mean a second publisher uses the body's id.  Memory:
+    at most max_resets + 1 times per body, bodies forgotten with the predictor's.
+    """
+
+    def __init__(self, max_resets: int = 6, window_s: float = 2.0):
+        """Flag a body with more than `max_resets` resets within `window_s` seconds."""
+        self.max_resets, self.window_s = max_resets, window_s
+        self._times: Dict[str, deque] = {}
+        self._reasons: Dict[str, str] = {}
+
+    def reset(self, body_id: str, reason: str, now_s: float) -> None:
+        """Count one reset of `body_id` for `reason` at `now_s` (monotonic seconds)."""
+        times = self._times.get(body_id)
+        if times is None:
+            times = self._times[body_id] = deque(maxlen=self.max_resets + 1)
+        times.append(now_s)
+        self._reasons[body_id] = reason
+
+    def flagged(self, now_s: float) -> Dict[str, Tuple[int, str]]:
+        """Return body -> (resets in the window, last reason) of the bodies reset too often."""
+        flagged = {}
+        for body_id, times in self._times.items():
+            recent = sum(1 for t in times if t > now_s - self.window_s)
+            if recent > self.max_resets:
+                flagged[body_id] = (recent, self._reasons[body_id])
+        return flagged
+
+    def forget(self, body_id: str) -> None:
+        """Stop counting a body that went stale or was evicted."""
+        self._times.pop(body_id, None)
+        self._reasons.pop(body_id, None)
+
+
 def foreign_publishers(expected_type: str,
                        publishers: Sequence[Tuple[str, str]]) -> List[Tuple[str, str]]:
     """Return the (node, type) publishers whose type is not `expected_type`."""
@@ -282,6 +341,7 @@ class PredictorHealth:
         self._input = _RatePerBody('input', config.min_input_hz, config.max_input_hz, config)
         self._forecast = _RatePerBody('forecasts', config.min_forecast_hz, math.inf, config)
         self._stamps = TimeStampStatus(config.min_stamp_delay_s, config.max_stamp_delay_s)
+        self.resets = ResetRate()
 
     def activated(self, now_s: float) -> None:
         """Input may arrive from `now_s` on (the node was activated): staleness counts from it."""
@@ -303,17 +363,23 @@ class PredictorHealth:
         self._forecast.tick(body_id, now_s)
         self._stamps.tick(stamp_s, clock_now_s)
 
+    def body_reset(self, body_id: str, reason: str, now_s: float) -> None:
+        """Count one reset of `body_id` (a predictor.RESET_REASONS verdict)."""
+        self.resets.reset(body_id, reason, now_s)
+
     def forget(self, body_id: str) -> None:
         """Stop measuring a body that went stale or was evicted."""
         self._input.forget(body_id)
         self._forecast.forget(body_id)
+        self.resets.forget(body_id)
 
     def statuses(self, now_s: float, counters: Mapping[str, int],
                  up_axis: Mapping[str, tuple] = {},
                  foreign: Sequence[Tuple[str, str]] = (), matching_publishers: int = 0,
                  fix_hint: str = '', active: bool = True,
                  uncertainty_scales: Mapping[str, float] = {},
-                 max_uncertainty_scale: float = math.inf) -> Dict[str, Status]:
+                 max_uncertainty_scale: float = math.inf,
+                 clock: Optional[Status] = None) -> Dict[str, Status]:
         """
         Return the statuses: 'predictor', 'input rate', 'forecast rate', 'forecast stamps'.
 
@@ -324,7 +390,10 @@ class PredictorHealth:
         for the up axis; active: whether input is expected (a lifecycle node that
         is not active expects none: no STALE and no rates); uncertainty_scales:
         body -> its adapted sigma scale (Predictor.uncertainty_scales), a body at
-        `max_uncertainty_scale` (the bound) warns: its intervals may be short.
+        `max_uncertainty_scale` (the bound) warns: its intervals may be short;
+        clock: sim_clock_check's problem (None: none).  A forecast that was not
+        finite (drop/non_finite_forecast) is an ERROR; a body reset more often
+        than ResetRate allows a WARN naming it.
         """
         cfg = self.config
         recent = self._recent.update(now_s, counters)
@@ -346,6 +415,21 @@ class PredictorHealth:
         if evicted or refused:  # a body-id flood, or max_bodies too low
             checks.append(Status(WARN, f'max_bodies reached: {refused} new bodies refused, '
                                        f'{evicted} replaced in the last {cfg.window_s:g} s'))
+        if clock is not None:
+            checks.append(clock)
+        non_finite = recent.get('drop/non_finite_forecast', 0)
+        if non_finite:
+            checks.append(Status(ERROR, f'{non_finite} forecasts not finite (dropped) in the '
+                                        f'last {cfg.window_s:g} s: the model outputs NaN or '
+                                        'infinity; check the checkpoint (model_path)'))
+        reset = self.resets.flagged(now_s)
+        if reset:
+            body_id, (count, reason) = max(reset.items(), key=lambda kv: kv[1][0])
+            checks.append(Status(WARN, f'{len(reset)} bodies reset too often: body '
+                                       f'{body_id[:64]!r} {count} times in '
+                                       f'{self.resets.window_s:g} s (last: {reason}); another '
+                                       'publisher may use its body_id with another frame_id '
+                                       'or older stamps'))
         if drops:
             worst = max(drops, key=drops.get)
             checks.append(Status(WARN, f'{sum(drops.values())} frames dropped in the last '
@@ -372,6 +456,7 @@ class PredictorHealth:
             **{'recent/' + k: str(v) for k, v in sorted(recent.items())
                if k.startswith(('drop/', 'reset_'))},
             'bodies_not_upright': str(len(up_axis)),
+            'bodies_reset_too_often': str(len(reset)),
             'input_publishers_of_other_types': str(len(foreign)),
             'uncertainty_scale_max': (f'{max(uncertainty_scales.values()):.2f}'
                                       if uncertainty_scales else 'nan'),

@@ -567,6 +567,22 @@ class Predictor:
         forecast, feats, spread = self._infer(torch.from_numpy(x))
         self.last_inference_s = time.perf_counter() - start
         self.counts['batches'] += 1
+        finite = np.isfinite(forecast).reshape(len(due), -1).all(axis=1)
+        if spread is not None:
+            finite &= np.isfinite(spread).reshape(len(due), -1).all(axis=1)
+        if not finite.all():  # never published: dropped and counted (an ERROR on /diagnostics)
+            for i in np.flatnonzero(~finite):
+                due[i][1].dirty = False
+                due[i][1].last_forecast_stamp_ns = due[i][1].last_stamp_ns
+                self._drop('non_finite_forecast')
+            keep = np.flatnonzero(finite)
+            if keep.size == 0:
+                return []
+            due, bodies = [due[i] for i in keep], [bodies[i] for i in keep]
+            x, mean_m, roots_m, padded, valid = x[keep], mean_m[keep], roots_m[keep], \
+                padded[keep], valid[keep]
+            forecast, spread = forecast[keep], None if spread is None else spread[keep]
+            feats = {name: values[keep] for name, values in feats.items()}
         self.counts['forecasts'] += len(due)
         probs = None
         if self.config.classify:

@@ -198,10 +198,24 @@ def _outside(name: str, value, spec: ParameterSpec) -> str:
     return f'{name} = {value!r} is outside its range [{spec.low:g}, {spec.high:g}]'
 
 
+def _kind(default) -> str:
+    """Return the kind of value a parameter with `default` takes, in words."""
+    if isinstance(default, bool):
+        return 'true or false'
+    if isinstance(default, (int, float)):
+        return 'an integer' if isinstance(default, int) else 'a number'
+    return 'a string' if isinstance(default, str) else 'a list of numbers'
+
+
 def _check_limits(name: str, value, spec: ParameterSpec) -> str:
     """Return why `value` breaks the limits of `spec` ('' if it does not)."""
+    if value is None:  # rcl reads an empty list ([]) in a params file as no value
+        return (f'{name} has no value (an empty list [] in a params file?); it takes '
+                f'{_kind(spec.default)}')
     if isinstance(value, bool) or isinstance(spec.default, bool):
         return ''
+    if isinstance(spec.default, str) != isinstance(value, str):
+        return f'{name} takes {_kind(spec.default)}, got {type(value).__name__}'
     if isinstance(value, (int, float)):
         return _outside(name, value, spec) if spec.low is not None else ''
     if isinstance(value, str):
@@ -217,6 +231,8 @@ def _check_limits(name: str, value, spec: ParameterSpec) -> str:
         return (f'{name} has {len(entries)} entries; it takes {spec.min_length} to '
                 f'{spec.max_length}')
     for i, entry in enumerate(entries):
+        if isinstance(entry, (str, bytes)):
+            return f'{name}[{i}] = {str(entry)[:64]!r}: {name} takes {_kind(spec.default)}'
         reason = _outside(f'{name}[{i}]', entry, spec) if spec.low is not None else ''
         if reason:
             return reason
