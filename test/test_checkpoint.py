@@ -17,6 +17,7 @@
 import os
 from pathlib import Path
 import pickle
+import time
 
 from motionte_ros.body import skeleton
 from motionte_ros.data.labels import CLASS_NAMES
@@ -115,6 +116,46 @@ def test_shape_mismatch(tmp_path):
     path = _edit(tmp_path, lambda b: b['model_config'].update(joint_units=4))
     with pytest.raises(checkpoint.CheckpointError, match='shape or key mismatch'):
         checkpoint.load(path)
+
+
+def _nan_weight(blob):
+    key = next(iter(blob['state_dict']))
+    blob['state_dict'][key].view(-1)[0] = float('nan')
+
+
+def _huge_layers(blob):  # the weights of the small model, a config of 5,000-unit layers
+    blob['model_config'].update(body_units=5000, upper_units=5000, limb_units=5000)
+
+
+def _huge_frames(blob):
+    blob.update(output_frames=20_000)
+    blob['model_config'].update(output_frames=20_000)
+
+
+@pytest.mark.parametrize('change, reason', [
+    (lambda b: b.update(fps=-60.0), r'fps = -60.0 is outside \[1, 1000\] Hz'),
+    (lambda b: b.update(fps=1e300), r'fps = 1e\+300 is outside'),
+    (lambda b: b.update(fps=float('nan')), 'fps = nan is outside'),
+    (lambda b: b.update(fps='60'), "fps = '60' is outside"),
+    (_nan_weight, 'holds NaN or infinite weights'),
+    (lambda b: b['classifier_state']['feature_std'].fill_(float('inf')),
+     'classifier_state entry .feature_std. holds NaN or infinite'),
+    (_huge_frames, r'output_frames = 20000 is outside \[1, 1000\]'),
+    (lambda b: b['model_config'].update(output_frames=20_000), 'disagrees with'),
+    (_huge_layers, "weights of model 'h_te' do not fit the config"),
+    (lambda b: b['model_config'].update(body_units=10 ** 9), 'is beyond 10,000'),
+    (lambda b: b['classifier_config'].update(hidden_units=[5000] * 300), 'at most 256'),
+    (lambda b: b['classifier_config'].update(hidden_units=[5000, 5000]),
+     'action classifier weights do not fit'),
+])
+def test_a_checkpoints_own_numbers_are_checked_before_anything_is_built(tmp_path, change,
+                                                                       reason):
+    path = _edit(tmp_path, change)
+    start = time.perf_counter()
+    with pytest.raises(checkpoint.CheckpointError, match=reason) as error:
+        checkpoint.load(path)
+    assert str(error.value).startswith(f'{path}: ')  # the file, named
+    assert time.perf_counter() - start < 3.0  # (25-44 s and 6.7-9.2 GB before the checks)
 
 
 def test_newer_format_version(tmp_path):

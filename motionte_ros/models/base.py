@@ -78,6 +78,8 @@ def init_weight_(weight: torch.Tensor, bias: torch.Tensor, scheme: str,
     biases zero.  'xavier': Glorot-uniform weights, zero biases (modern recipe).
     """
     assert weight.dim() == 3, f'expected a (G, out, in) weight, got {tuple(weight.shape)}'
+    if weight.is_meta:  # a shape-only build (checkpoint.load's check): nothing to draw
+        return
     fan_out, fan_in = weight.shape[1:]
     with torch.no_grad():
         if scheme == 'sparse_gaussian':

@@ -25,10 +25,11 @@ training config, the metrics and where the training data came from.
 from dataclasses import dataclass, field
 import importlib.metadata
 import json
+import math
 from pathlib import Path
 import pickle
 import re
-from typing import Any, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 import xml.etree.ElementTree as ElementTree
 
 from motionte_ros import paths
@@ -50,6 +51,13 @@ NORMALISATION: Dict[str, str] = {
     'units': 'metres',
     'frame': 'right-handed, Z up; rest pose faces +X, left is +Y',
 }
+
+
+# A checkpoint's own numbers are checked against these before anything is built.
+FPS_RANGE_HZ = (1.0, 1000.0)   # the frame rate a model was trained at
+MAX_FRAMES = 1000              # input and output frames of one window
+MAX_CONFIG_INT = 10_000        # any integer of a model or classifier config (units, blocks)
+MAX_CONFIG_ENTRIES = 256       # entries of any list in a config
 
 
 class CheckpointError(ValueError):
@@ -190,6 +198,86 @@ def _refused_objects(torch_message: str) -> str:
             'motionte_ros.models.checkpoint.save (motionte train)')
 
 
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _check_config(path, what: str, value, where: str = '') -> None:
+    """Raise CheckpointError if a config holds an integer, float or list beyond the bounds."""
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, (list, tuple)):
+        items = enumerate(value)
+    else:
+        if _is_int(value) and not -MAX_CONFIG_INT <= value <= MAX_CONFIG_INT:
+            raise CheckpointError(path, f'{what} {where} = {value} is beyond '
+                                  f'{MAX_CONFIG_INT:,} (a layer or block count this large '
+                                  'is not a model this package runs)')
+        if isinstance(value, float) and not math.isfinite(value):
+            raise CheckpointError(path, f'{what} {where} = {value} is not finite')
+        return
+    if len(value) > MAX_CONFIG_ENTRIES:
+        raise CheckpointError(path, f'{what} {where} has {len(value)} entries (at most '
+                              f'{MAX_CONFIG_ENTRIES})')
+    for key, entry in items:
+        _check_config(path, what, entry, f'{where}[{key!r}]' if where else str(key))
+
+
+def _check_numbers(path, blob: Dict[str, Any]) -> None:
+    """Raise CheckpointError if fps, the frame counts or a config number is out of bounds."""
+    fps = blob['fps']
+    low, high = FPS_RANGE_HZ
+    if not (isinstance(fps, (int, float)) and not isinstance(fps, bool)
+            and math.isfinite(fps) and low <= fps <= high):
+        raise CheckpointError(path, f'fps = {fps!r} is outside [{low:g}, {high:g}] Hz')
+    for key in ('input_frames', 'output_frames'):
+        frames = blob[key]
+        if not (_is_int(frames) and 1 <= frames <= MAX_FRAMES):
+            raise CheckpointError(path, f'{key} = {frames!r} is outside [1, {MAX_FRAMES}]')
+        declared = blob['model_config'].get(key, frames) if isinstance(
+            blob['model_config'], dict) else frames
+        if declared != frames:
+            raise CheckpointError(path, f'model_config {key} = {declared!r} disagrees with '
+                                  f'the checkpoint\'s {key} = {frames}')
+    for key in ('model_config', 'classifier_config'):
+        if not isinstance(blob.get(key) or {}, dict):
+            raise CheckpointError(path, f'{key} is not a dict')
+        _check_config(path, key, blob.get(key) or {})
+
+
+def _check_weights(path, what: str, state) -> None:
+    """Raise CheckpointError unless `state` maps names to tensors of finite numbers."""
+    if not isinstance(state, dict):
+        raise CheckpointError(path, f'{what} is not a dict of tensors')
+    for key, tensor in state.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise CheckpointError(path, f'{what} entry {str(key)[:64]!r} is not a tensor')
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise CheckpointError(path, f'{what} entry {str(key)[:64]!r} holds NaN or '
+                                  'infinite weights')
+
+
+def _check_shapes(path, what: str, make: Callable[[], nn.Module], state) -> None:
+    """
+    Raise CheckpointError unless `state` has the tensors of the module `make` builds.
+
+    `make` runs on the meta device (shapes only, nothing allocated), so a config
+    declaring layers far larger than the file's weights is refused before any
+    real build.
+    """
+    with torch.device('meta'):
+        expected = {k: tuple(v.shape) for k, v in make().state_dict().items()}
+    got = {k: tuple(v.shape) for k, v in state.items()}
+    if expected != got:
+        wrong = sorted(set(expected) ^ set(got)) or sorted(
+            k for k in expected if expected[k] != got[k])
+        shown = [f'{k}: {got.get(k)} != {expected.get(k)}' for k in wrong[:3]]
+        raise CheckpointError(path, f'{what} do not fit the config (shape or key mismatch, '
+                              f'file vs config: {shown}); the config declares '
+                              f'{sum(math.prod(s) for s in expected.values()):,} numbers, '
+                              f'the file holds {sum(math.prod(s) for s in got.values()):,}')
+
+
 def load(path) -> LoadedCheckpoint:
     """Load a checkpoint file into a LoadedCheckpoint (model in eval mode on CPU)."""
     path = Path(path)
@@ -205,9 +293,15 @@ def load(path) -> LoadedCheckpoint:
     if name not in registry.MODELS:
         raise CheckpointError(path, f'unknown model name {name!r}; this package knows '
                               f'{sorted(registry.MODELS)}')
+    _check_numbers(path, blob)
+    _check_weights(path, 'state_dict', blob['state_dict'])
     try:
+        _check_shapes(path, f'weights of model {name!r}',
+                      lambda: registry.build(name, blob['model_config']), blob['state_dict'])
         model = registry.build(name, blob['model_config'])
     except (ValueError, TypeError, AssertionError) as e:
+        if isinstance(e, CheckpointError):
+            raise
         raise CheckpointError(path, f'bad config for model {name!r}: {e}') from e
     try:
         model.load_state_dict(blob['state_dict'], strict=True)
@@ -222,11 +316,16 @@ def load(path) -> LoadedCheckpoint:
     classifier = None
     feature = ''
     if blob.get('classifier_state') is not None:
+        _check_weights(path, 'classifier_state', blob['classifier_state'])
         try:
             config = from_dict(ClassifierConfig, blob['classifier_config'])
+            _check_shapes(path, 'action classifier weights', lambda: ActionClassifier(config),
+                          blob['classifier_state'])
             classifier = ActionClassifier(config)
             classifier.load_state_dict(blob['classifier_state'], strict=True)
         except (ValueError, TypeError, RuntimeError) as e:
+            if isinstance(e, CheckpointError):
+                raise
             raise CheckpointError(path, f'bad action classifier: {e}') from e
         if config.num_classes != len(class_names) or (
                 config.class_names and tuple(config.class_names) != class_names):
