@@ -148,8 +148,8 @@ def _huge_frames(blob):
     (lambda b: b['classifier_config'].update(hidden_units=[5000, 5000]),
      'action classifier weights do not fit'),
 ])
-def test_a_checkpoints_own_numbers_are_checked_before_anything_is_built(tmp_path, change,
-                                                                       reason):
+def test_a_checkpoints_own_numbers_are_checked_before_anything_is_built(
+        tmp_path, change, reason):
     path = _edit(tmp_path, change)
     start = time.perf_counter()
     with pytest.raises(checkpoint.CheckpointError, match=reason) as error:

@@ -21,9 +21,11 @@ parameters, counted drops, /diagnostics and the log.
 """
 
 import math
+from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -109,6 +111,14 @@ class _Streamer:
         low, high = self.stamp_ns(first), self.stamp_ns(end - 1)
         return sum(1 for m in self.graph.got[MotionForecast] if m.body_id == self.body_id
                    and low <= conv.time_to_ns(m.header.stamp) <= high)
+
+    def longest_gap_s(self, first: int, end: int) -> float:
+        """Return the longest time between the stamps of two successive forecasts, seconds."""
+        low, high = self.stamp_ns(first), self.stamp_ns(end - 1)
+        stamps = sorted(conv.time_to_ns(m.header.stamp) for m in self.graph.got[MotionForecast]
+                        if m.body_id == self.body_id
+                        and low <= conv.time_to_ns(m.header.stamp) <= high)
+        return float(np.diff([low] + stamps + [high]).max()) / 1e9
 
 
 def _call(graph, streamer, client, request, timeout_s=10.0):
@@ -376,3 +386,59 @@ def test_the_skeleton_reader_stops_at_max_joints_and_keeps_no_long_names():
         assert frame.joint_names == names
     assert sum(map(len, conv._JOINT_NAMES_SEEN)) <= \
         conv._MAX_JOINT_NAMES_SEEN * conv._MAX_JOINT_NAMES_SEEN_BYTES
+
+
+def test_a_huge_parameter_request_does_not_stop_the_forecasts(tmp_path, model_path):
+    # 10^5 entries: rclpy alone takes seconds to read them, and on the node's executor it
+    # blocked forecasting (the issue: the body at 3.7 Hz for 9.5 s); the parameter services
+    # now run on a thread of their own and refuse a request of more than 1000 entries.  The
+    # body's forecast rate and its longest pause from the request's sending to its answer,
+    # against its rate before the attack in the same run.
+    log = tmp_path / 'node.log'
+    flood = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name('parameter_flood_process.py')),
+         '/motion_predictor/set_parameters', '100000'],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    lines = []
+    try:
+        with node_process(_args(model_path, 'input_qos:=reliable'), log) as proc, \
+                ros_context() as context:
+            graph = _Graph(context)
+            graph.wait_for_node()
+            streamer = _Streamer(graph)
+            assert flood.stdout.readline().strip() == 'ready'
+            reader = threading.Thread(target=lambda: lines.extend(flood.stdout), daemon=True)
+            reader.start()
+            streamer.pump(time.monotonic() + 1.0)
+            baseline = streamer.sent  # 3 s before the attack
+            streamer.pump(time.monotonic() + 3.0)
+            sent = streamer.sent
+            flood.stdin.write('go\n')
+            flood.stdin.flush()
+            deadline = time.monotonic() + 90.0
+            while not lines and time.monotonic() < deadline:
+                streamer.pump(time.monotonic() + 0.05)
+            answered = streamer.sent
+            streamer.pump(time.monotonic() + 1.0)  # the last forecasts arrive
+            assert proc.poll() is None, log.read_text()
+            assert lines, 'no answer in 90 s'
+            rate = streamer.forecasts_of(sent, answered) / (answered - sent)
+            baseline_rate = streamer.forecasts_of(baseline, sent) / (sent - baseline)
+            gap_s, baseline_gap_s = streamer.longest_gap_s(sent, answered), \
+                streamer.longest_gap_s(baseline, sent)
+            # Measured here: before, 0.07 of the baseline rate and no forecast for 57 s; after,
+            # 0.36 of it (the 7 MB request's transfer loads the 2-core host) and at most 1.1 s
+            # without one.
+            assert gap_s < 5.0 and rate >= 0.2 * baseline_rate, \
+                (gap_s, baseline_gap_s, rate, baseline_rate, lines)
+            assert 'answered 1 ' in lines[0] and 'at most 1000 entries' in lines[0], lines
+            # The services still answer a normal request.
+            client = graph.node.create_client(SetParameters, '/motion_predictor/set_parameters')
+            request = SetParameters.Request(parameters=[ParameterMsg(
+                name='markers_rate_hz', value=_value(5.0))])
+            assert _call(graph, streamer, client, request).results[0].successful
+            graph.close()
+    finally:
+        if flood.poll() is None:
+            flood.kill()
+            flood.wait()

@@ -238,7 +238,7 @@ def _check_numbers(path, blob: Dict[str, Any]) -> None:
             blob['model_config'], dict) else frames
         if declared != frames:
             raise CheckpointError(path, f'model_config {key} = {declared!r} disagrees with '
-                                  f'the checkpoint\'s {key} = {frames}')
+                                  f"the checkpoint's {key} = {frames}")
     for key in ('model_config', 'classifier_config'):
         if not isinstance(blob.get(key) or {}, dict):
             raise CheckpointError(path, f'{key} is not a dict')

@@ -34,6 +34,7 @@ from collections import Counter, deque
 import dataclasses
 from pathlib import Path
 import sys
+import threading
 import time
 from typing import Dict, Tuple
 
@@ -52,19 +53,27 @@ from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, Pred
 from motionte_ros.online.predictor_parameters import (mapping_spec, names_of, PARAMETERS,
                                                       ParameterSpec, validate_parameter)
 from motionte_ros.ros import conversions as conv
+from motionte_ros.ros.parameter_services import ParameterServices
 from motionte_ros.ros.spin import run_node
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import InvalidParameterValueException, ParameterException
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterValueException, InvalidTopicNameException
+from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import Node as LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, QoSReliabilityPolicy
+from rclpy.validate_topic_name import validate_topic_name
 from visualization_msgs.msg import MarkerArray
 
 WARN_PERIOD_S = 5.0  # at most one warning per drop reason in this period
 EXIT_DELAY_S = 0.2   # after the shutdown transition: time to answer change_state, then exit
 MAX_DRAIN = 64       # input messages handled in one callback, then the executor's turn
 MAX_STALE_LOGGED = 5  # stale bodies named in the log per timer tick; the rest counted
+CLOCK_TIMEOUT_S = 2.0  # use_sim_time: no /clock for this long is a WARN on /diagnostics
+# The node's own outputs, never its input.
+OUTPUT_TOPICS = ('~/forecast', '~/features', '~/action', '~/markers', '/diagnostics',
+                 '/rosout', '/parameter_events')
 
 
 def default_model_path() -> Path:
@@ -122,7 +131,10 @@ class PredictorNode(LifecycleNode):
 
     def __init__(self, **kwargs):
         """Declare parameters and the diagnostics; with autostart, configure and activate."""
-        super().__init__('motion_predictor', **kwargs)
+        # Parameter services on a thread of their own (ros/parameter_services.py): a huge
+        # request never holds up the input callback.
+        super().__init__('motion_predictor', start_parameter_services=False, **kwargs)
+        self._lock = threading.RLock()  # parameter changes (that thread) vs transitions
         self.checkpoint = None
         self.predictor = None
         self._params = None
@@ -131,6 +143,11 @@ class PredictorNode(LifecycleNode):
         self._error = ''  # why the last transition failed, until one succeeds
         self._refusal = ''  # the on-set callback's last reason, for a start-up error
         self._startup_refusals: Dict[str, str] = {}  # name -> why its start-up value was refused
+        self._warned_ns: Dict[str, int] = {}
+        self._warn_counts: Dict[str, int] = {}
+        self._clock_received_s = None  # use_sim_time: monotonic arrival of the last /clock
+        self._clock_refused = 0
+        self._guard_clock()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, spec in PARAMETERS.items():
             self._refusal = ''
@@ -145,7 +162,10 @@ class PredictorNode(LifecycleNode):
                 # After the default's declaration, whose on-set call clears a refusal.
                 self._startup_refusals[name] = refusal
         self._diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_timer(1.0, self._publish_diagnostics)
+        # On steady time: /diagnostics goes on when simulated time stands still.
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._parameter_services = ParameterServices(self)
         if self.get_parameter('autostart').value:
             self.trigger_configure()
             if self.lifecycle_state() == 'inactive':
@@ -159,10 +179,14 @@ class PredictorNode(LifecycleNode):
 
     def on_configure(self, state) -> TransitionCallbackReturn:
         """Validate the parameters and load the model; FAILURE (unconfigured) if unusable."""
+        with self._lock:
+            return self._configure_locked()
+
+    def _configure_locked(self) -> TransitionCallbackReturn:
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         try:
             for name, value in p.items():
-                reason = self._startup_refusals.get(name) or validate_parameter(name, value)
+                reason = self._startup_refusals.get(name) or self._refusal_of(name, value)
                 if reason:
                     raise ValueError(reason)
             self._configure(p)
@@ -291,6 +315,10 @@ class PredictorNode(LifecycleNode):
 
     def _release(self):
         """Stop inference, destroy the output publishers and drop the model (idempotent)."""
+        with self._lock:
+            self._release_locked()
+
+    def _release_locked(self):
         self._stop_inference()
         for name in ('_forecast_pub', '_features_pub', '_action_pub', '_markers_pub'):
             pub = getattr(self, name, None)
@@ -303,7 +331,10 @@ class PredictorNode(LifecycleNode):
         self._transforms = None  # a tf2 listener stops with it
 
     def destroy_node(self):
-        """Release the model and the node's entities."""
+        """Stop the parameter services; release the model and the node's entities."""
+        services = getattr(self, '_parameter_services', None)
+        if services is not None:
+            services.stop()
         self._release()
         super().destroy_node()
 
@@ -323,14 +354,71 @@ class PredictorNode(LifecycleNode):
         override = self._parameter_overrides.get(name)  # rclpy's: command line and files
         return '' if override is None else validate_parameter(name, override.value)
 
+    def _guard_clock(self):
+        """
+        Keep a /clock message rclpy cannot take (a negative sec) from ending the process.
+
+        rclpy's time source subscribes to /clock at start-up with use_sim_time;
+        its callback raised on a negative time, out of the executor (exit 1).
+        The same callback now runs guarded: such a message is refused, counted
+        and logged, and the arrival of every good one is kept for /diagnostics.
+        """
+        for sub in self.subscriptions:
+            if sub.topic_name == '/clock':
+                sub.callback = self._guarded_clock_callback(sub.callback)
+
+    def _guarded_clock_callback(self, callback):
+        def guarded(msg):
+            try:
+                callback(msg)
+            except (ValueError, OverflowError) as e:
+                self._clock_refused += 1
+                self._warn('bad_clock', '', detail=(
+                    f'a /clock message of {msg.clock.sec} s {msg.clock.nanosec} ns refused '
+                    f'({str(e)[:100]}); the node keeps its last time'))
+                return
+            self._clock_received_s = time.monotonic()
+        return guarded
+
+    def _refusal_of(self, name: str, value) -> str:
+        """Return why `value` is not acceptable for `name` ('' if it is): limits and names."""
+        reason = validate_parameter(name, value)
+        if reason or name != 'input_topic':
+            return reason
+        return self._topic_refusal(value)
+
+    def _topic_refusal(self, topic: str) -> str:
+        """Return why `topic` cannot be the input topic ('' if it can): rclpy's name rules."""
+        if '\0' in topic:  # rcl would read only the part before it
+            return f'input_topic {topic[:64]!r} holds a NUL character'
+        try:
+            validate_topic_name(topic)
+            resolved = self.resolve_topic_name(topic)
+        except (InvalidTopicNameException, RuntimeError, ValueError) as e:
+            first = str(e).strip().splitlines()[0].rstrip(':') if str(e).strip() else ''
+            return f'input_topic {topic[:64]!r} is not a valid topic name ({first[:160]})'
+        own = [t for t in OUTPUT_TOPICS if self.resolve_topic_name(t) == resolved]
+        if own:
+            return (f'input_topic {topic[:64]!r} is {resolved}, an output of this node '
+                    f'({own[0]}); set the topic the tracker publishes on')
+        return ''
+
     def _on_set_parameters(self, params) -> SetParametersResult:
+        with self._lock:
+            return self._on_set_parameters_locked(params)
+
+    def _on_set_parameters_locked(self, params) -> SetParametersResult:
         for param in params:
+            if param.name == 'use_sim_time':  # rclpy's time source subscribed (or not) already
+                return SetParametersResult(successful=False, reason=(
+                    'use_sim_time is a start-up choice (command line, params file or '
+                    'launch file); it cannot change at run time'))
             if (param.name in PARAMETERS and not PARAMETERS[param.name].dynamic
                     and self._params is not None):
                 return SetParametersResult(successful=False, reason=(
                     f'{param.name} can be set only while the node is unconfigured '
                     '(deactivate and cleanup first, then configure again)'))
-            reason = validate_parameter(param.name, param.value)
+            reason = self._refusal_of(param.name, param.value)
             if reason:
                 self._refusal = reason
                 return SetParametersResult(successful=False, reason=reason)
@@ -410,6 +498,7 @@ class PredictorNode(LifecycleNode):
             self._warn(verdict, frame.body_id)
             if verdict not in RESET_REASONS:
                 return False
+            self._health.body_reset(frame.body_id, verdict, time.monotonic())
         self._arrival_ns[frame.body_id] = arrival_ns
         self._health.frame_accepted(frame.body_id, time.monotonic())
         return True
@@ -592,13 +681,24 @@ class PredictorNode(LifecycleNode):
             self._markers_pub.publish(conv.delete_body_markers(stamp_ns, previous[0], body_id,
                                                                previous[1]))
 
+    def _clock_check(self):
+        """Return the problem of simulated time (use_sim_time) without /clock, or None."""
+        if not self.get_parameter('use_sim_time').value:
+            return None
+        return diagnostics.sim_clock_check(time.monotonic(), self._clock_received_s,
+                                           CLOCK_TIMEOUT_S, self._clock_refused)
+
     def _publish_diagnostics(self):
         state = self.lifecycle_state()
-        if self.predictor is None:
-            level = 'ERROR' if self._error else 'OK'
+        clock = self._clock_check()
+        if self.predictor is None:  # not forecasting: never OK
+            level = 'ERROR' if self._error or (clock and clock.level == diagnostics.ERROR) \
+                else 'WARN'
+            message = self._error or f'{state}: not forecasting (configure it)'
             status = conv.diagnostic_status(
-                f'{self.get_name()}: predictor', level, self._error or state,
-                {'lifecycle_state': state})
+                f'{self.get_name()}: predictor', level,
+                message + (f'; {clock.message}' if clock else ''),
+                {'lifecycle_state': state, 'clock_messages_refused': self._clock_refused})
             self._diag_pub.publish(conv.diagnostics_to_msg(self._now_ns(), [status]))
             return
         counts = self.predictor.counters()
@@ -632,6 +732,7 @@ class PredictorNode(LifecycleNode):
             'name_cache_kb': f'{self.predictor.name_cache_bytes() / 1024:.0f}',
             'rss_mb': f'{memory["rss_mb"]:.0f}',
             'peak_rss_mb': f'{memory["peak_rss_mb"]:.0f}',
+            'clock_messages_refused': self._clock_refused,
             **drops, **resets,
         }
         up_axis = self._up_axis.flagged()
@@ -643,7 +744,8 @@ class PredictorNode(LifecycleNode):
         statuses = self._health.statuses(
             time.monotonic(), counts, up_axis, foreign, matching, self._frame_hint(),
             active=state == 'active', uncertainty_scales=self.predictor.uncertainty_scales(),
-            max_uncertainty_scale=self.predictor.config.uncertainty_adaptation.max_factor)
+            max_uncertainty_scale=self.predictor.config.uncertainty_adaptation.max_factor,
+            clock=clock)
         main = statuses.pop('predictor')
         values.update(main.values)
         message = main.message or f'{values["bodies_tracked"]} bodies tracked'
