@@ -30,3 +30,14 @@ float32[] positions
 # past errors); it describes the pose about the root, not the root's own
 # motion; empty when not computed.
 float32[] uncertainty
+
+# Per-body online expert blend (parameter `blend`, default on; online/blend.py):
+# the published positions are, per frame k, the weighted sum of the experts'
+# forecasts, each weight following that expert's recent error on this body.
+# blend_experts names the experts, in the order of the rows of blend_weights:
+# "model", "zero_velocity" (the last pose held), "constant_velocity" (every
+# joint moved on at its recent velocity).  blend_weights is flat, row-major
+# (experts x frames): blend_weights[e * num_frames + k] is expert e's weight at
+# forecast frame k; each frame's weights sum to 1.  Both empty when blend is off.
+string[] blend_experts
+float32[] blend_weights

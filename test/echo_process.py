@@ -18,12 +18,12 @@ import signal
 import sys
 
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
-from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.msg import MotionForecast, Skeleton, ZoneStatus
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 
-TYPES = (Skeleton, MotionForecast, MotionFeatures, ActionEstimate, ForecastError)
+TYPES = (Skeleton, MotionForecast, MotionFeatures, ActionEstimate, ForecastError, ZoneStatus)
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
 

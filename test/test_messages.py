@@ -21,8 +21,9 @@ from hypothesis import given, settings, strategies as st
 
 from motionte_ros.body import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
-from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.msg import MotionForecast, Skeleton, ZoneStatus
 from motionte_ros.online import label_filter
+from motionte_ros.online.zone import ZoneReading
 from motionte_ros.ros import conversions as conv
 import numpy as np
 import pytest
@@ -46,7 +47,9 @@ def _messages(rng):
         stamp_ns=STAMP_NS, frame_id='world', body_id='b7', model_name='h_te',
         joint_names=joints, frame_period_ns=16_666_667,
         positions_m=rng.normal(size=(100, 24, 3)).astype(np.float32),
-        uncertainty_m=rng.uniform(size=(100, 24, 3)).astype(np.float32))
+        uncertainty_m=rng.uniform(size=(100, 24, 3)).astype(np.float32),
+        blend_weights=rng.dirichlet(np.ones(3), size=100).T.astype(np.float32))
+    zone = ZoneReading(True, 1.25, 21, 0.0, 1.5)
     features = rng.normal(size=100).astype(np.float32)
     raw = rng.dirichlet(np.ones(5)).astype(np.float32)
     action = label_filter.action_label(
@@ -62,6 +65,7 @@ def _messages(rng):
         ForecastError: (conv.forecast_error_to_msg(STAMP_NS, 'world', 'b7', 'h_te',
                                                    [80, 160, 320], [10.5, 20.25, 40.0],
                                                    [3, 2, 1]), None),
+        ZoneStatus: (conv.zone_status_to_msg(STAMP_NS, 'world', 'b7', zone, 0.95), zone),
     }
 
 
@@ -80,6 +84,8 @@ def _check(msg_type, received, expected):
         np.testing.assert_array_equal(data.positions_m, expected.positions_m)
         np.testing.assert_array_equal(data.uncertainty_m, expected.uncertainty_m)
         assert data.frame_stamps_ns()[0] == STAMP_NS + 16_666_667
+        assert data.blend_experts == ('model', 'zero_velocity', 'constant_velocity')
+        np.testing.assert_array_equal(data.blend_weights, expected.blend_weights)
     elif msg_type is MotionFeatures:
         stamp_ns, body_id, layer, values = conv.features_from_msg(received)
         assert (stamp_ns, body_id, layer) == (STAMP_NS, 'b7', 'bottleneck')
@@ -100,6 +106,10 @@ def _check(msg_type, received, expected):
         np.testing.assert_array_equal(horizons, [80, 160, 320])
         np.testing.assert_array_equal(errors, np.float32([10.5, 20.25, 40.0]))
         np.testing.assert_array_equal(counts, [3, 2, 1])
+    elif msg_type is ZoneStatus:
+        stamp_ns, body_id, reading = conv.zone_status_from_msg(received)
+        assert (stamp_ns, body_id, received.entry_joint) == (STAMP_NS, 'b7', 'right_wrist')
+        assert reading == expected and received.confidence == pytest.approx(0.95)
 
 
 def test_every_message_round_trips_through_a_second_process(tmp_path):

@@ -149,7 +149,7 @@ def test_warmup_policies(loaded):
     window = _motion((stamps - T0_NS) / 1e9, seed=3)
     wait = Predictor(loaded, PredictorConfig(warmup='wait'))
     pad = Predictor(loaded, PredictorConfig(warmup='pad', min_warmup_s=0.25,
-                                            mean_pose='window'))
+                                            mean_pose='window', blend=False))
     for i in range(30):
         _feed(wait, window[i:i + 1], stamps[i:i + 1])
         _feed(pad, window[i:i + 1], stamps[i:i + 1])

@@ -113,6 +113,16 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'adapt_uncertainty': ParameterSpec(
         True, "scale each body's std by its own past forecasts' errors so +-1 std holds "
         '68%; false: the stored calibration alone'),
+    'blend': ParameterSpec(
+        True, "publish each body's blend of the model with zero and constant velocity, "
+        'weighted per horizon by their own recent errors (weights in the forecast: '
+        'blend_experts, blend_weights); false: the model alone'),
+    'blend_learning_rate': ParameterSpec(
+        8.0, 'blend: weights proportional to exp(-this * recent loss), the loss an '
+        "expert's error over the experts' mean error at that horizon; 0 = equal weights",
+        low=0.0, high=100.0),
+    'blend_memory_s': ParameterSpec(
+        0.5, "blend: time constant of each expert's recent error, s", low=0.05, high=60.0),
     'max_bodies': ParameterSpec(
         10, 'bodies tracked at once; beyond it a new body replaces one not yet established '
         'or idle (docs/predictor.md, Limits)', low=1, high=100),

@@ -32,9 +32,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseArray, TransformStamped
 from motionte_ros.body import skeleton
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionFeatures
-from motionte_ros.msg import MotionForecast, Skeleton
+from motionte_ros.msg import MotionForecast, Skeleton, ZoneStatus
+from motionte_ros.online.blend import EXPERTS as BLEND_EXPERTS
 from motionte_ros.online.frames import RigidTransform
 from motionte_ros.online.label_filter import ActionLabel
+from motionte_ros.online.zone import ZoneConfig, ZoneReading
 import numpy as np
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA, Header
@@ -226,6 +228,8 @@ class ForecastData:
     frame_period_ns: int
     positions_m: np.ndarray              # (K, J, 3) float32
     uncertainty_m: Optional[np.ndarray]  # (K, J, 3) float32, or None
+    blend_weights: Optional[np.ndarray] = None  # (E, K) float32 of blend_experts, or None
+    blend_experts: Tuple[str, ...] = BLEND_EXPERTS  # the experts' names, rows of blend_weights
 
     def frame_stamps_ns(self) -> np.ndarray:
         """Return the time each forecast frame is predicted for, (K,) ns."""
@@ -246,6 +250,11 @@ def forecast_to_msg(data: ForecastData) -> MotionForecast:
         assert data.uncertainty_m.shape == data.positions_m.shape, \
             'uncertainty must have the layout of positions'
         msg.uncertainty = _float32_field(data.uncertainty_m)
+    if data.blend_weights is not None:
+        assert data.blend_weights.shape == (len(data.blend_experts), num_frames), \
+            'blend_weights must be experts x frames'
+        msg.blend_experts = list(data.blend_experts)
+        msg.blend_weights = _float32_field(data.blend_weights)
     return msg
 
 
@@ -264,11 +273,20 @@ def forecast_from_msg(msg: MotionForecast) -> ForecastData:
             raise ValueError(f'MotionForecast has {len(msg.uncertainty)} uncertainty '
                              f'values, expected {expected}')
         uncertainty = np.frombuffer(msg.uncertainty, dtype=np.float32).reshape(shape).copy()
+    weights = None
+    if len(msg.blend_weights):
+        if len(msg.blend_weights) != len(msg.blend_experts) * int(msg.num_frames):
+            raise ValueError(f'MotionForecast has {len(msg.blend_weights)} blend weights, '
+                             'expected len(blend_experts) x num_frames = '
+                             f'{len(msg.blend_experts) * int(msg.num_frames)}')
+        weights = np.frombuffer(msg.blend_weights, dtype=np.float32).reshape(
+            len(msg.blend_experts), int(msg.num_frames)).copy()
     return ForecastData(
         stamp_ns=time_to_ns(msg.header.stamp), frame_id=msg.header.frame_id,
         body_id=msg.body_id, model_name=msg.model_name, joint_names=tuple(msg.joint_names),
         frame_period_ns=time_to_ns(msg.frame_period), positions_m=positions,
-        uncertainty_m=uncertainty)
+        uncertainty_m=uncertainty, blend_weights=weights,
+        blend_experts=tuple(msg.blend_experts) if weights is not None else BLEND_EXPERTS)
 
 
 def features_to_msg(stamp_ns: int, frame_id: str, body_id: str, layer: str,
@@ -460,3 +478,61 @@ def delete_body_markers(stamp_ns: int, frame_id: str, body_id: str,
     return MarkerArray(markers=[
         Marker(header=header, ns=marker_namespace(body_id), id=i, action=Marker.DELETE)
         for i in range(num_markers)])
+
+
+def zone_status_to_msg(stamp_ns: int, frame_id: str, body_id: str, reading: ZoneReading,
+                       confidence: float) -> ZoneStatus:
+    """Build a ZoneStatus message of one body's zone reading."""
+    joint = skeleton.JOINT_NAMES[reading.entry_joint] if reading.entry_joint >= 0 else ''
+    return ZoneStatus(header=_header(stamp_ns, frame_id), body_id=body_id,
+                      entering=reading.entering, time_to_entry_s=reading.time_to_entry_s,
+                      entry_joint=joint, min_distance_m=reading.min_distance_m,
+                      min_distance_time_s=reading.min_distance_time_s,
+                      confidence=float(confidence))
+
+
+def zone_status_from_msg(msg: ZoneStatus) -> Tuple[int, str, ZoneReading]:
+    """Return (stamp_ns, body_id, reading) of a ZoneStatus message."""
+    names = skeleton.JOINT_NAMES
+    joint = names.index(msg.entry_joint) if msg.entry_joint in names else -1
+    return time_to_ns(msg.header.stamp), msg.body_id, ZoneReading(
+        bool(msg.entering), float(msg.time_to_entry_s), joint, float(msg.min_distance_m),
+        float(msg.min_distance_time_s))
+
+
+ZONE_RGBA_CLEAR = (0.2, 0.7, 0.2, 0.3)
+ZONE_RGBA_ENTERING = (0.9, 0.1, 0.1, 0.5)
+
+
+def zone_markers(stamp_ns: int, frame_id: str, zone: ZoneConfig, entering: bool,
+                 entries_m: Mapping[str, np.ndarray], lifetime_ns: int = 0) -> MarkerArray:
+    """
+    Build the zone's marker (red while a body is entering, else green) and each entry point.
+
+    entries_m: body id -> (3,) the entering joint's forecast position at its
+    entry; one sphere each (namespace motionte/zone, ids 1..).
+    """
+    header = _header(stamp_ns, frame_id)
+    shape = Marker.CUBE if zone.shape == 'box' else Marker.CYLINDER
+    zone_marker = Marker(header=header, ns='motionte/zone', id=0, type=shape,
+                         action=Marker.ADD, lifetime=ns_to_duration(lifetime_ns))
+    zone_marker.pose.position = Point(x=float(zone.center_m[0]), y=float(zone.center_m[1]),
+                                      z=float(zone.center_m[2]))
+    zone_marker.pose.orientation.w = 1.0
+    if zone.shape == 'box':
+        size = zone.size_m
+    else:
+        size = (2 * zone.radius_m, 2 * zone.radius_m, zone.size_m[2])
+    zone_marker.scale.x, zone_marker.scale.y, zone_marker.scale.z = map(float, size)
+    rgba = ZONE_RGBA_ENTERING if entering else ZONE_RGBA_CLEAR
+    zone_marker.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+    markers = [zone_marker]
+    for i, (_, point) in enumerate(sorted(entries_m.items())):
+        sphere = Marker(header=header, ns='motionte/zone', id=i + 1, type=Marker.SPHERE,
+                        action=Marker.ADD, lifetime=ns_to_duration(lifetime_ns))
+        sphere.pose.position = Point(x=float(point[0]), y=float(point[1]), z=float(point[2]))
+        sphere.pose.orientation.w = 1.0
+        sphere.scale.x = sphere.scale.y = sphere.scale.z = 0.1
+        sphere.color = ColorRGBA(r=1.0, g=0.0, b=0.0, a=0.9)
+        markers.append(sphere)
+    return MarkerArray(markers=markers)

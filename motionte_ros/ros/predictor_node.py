@@ -46,6 +46,7 @@ from motionte_ros.metrics import horizon_frame
 from motionte_ros.models import checkpoint
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.online import diagnostics, trackers
+from motionte_ros.online.blend import BlendConfig
 from motionte_ros.online.frames import RigidTransform, StaticTransform, UpAxisMonitor
 from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
                                            RESET_REASONS)
@@ -192,7 +193,9 @@ class PredictorNode(LifecycleNode):
             extrapolate_root=p['extrapolate_root'], feature_layers=layers,
             classify=p['classify'], smooth_labels=p['smooth_labels'],
             uncertainty_samples=p['uncertainty_samples'],
-            adapt_uncertainty=p['adapt_uncertainty'],
+            adapt_uncertainty=p['adapt_uncertainty'], blend=p['blend'],
+            expert_blend=BlendConfig(learning_rate=p['blend_learning_rate'],
+                                     memory_s=p['blend_memory_s']),
             joint_mapping=mapping_spec(p['joint_mapping'])))
         self._params = p
         self._transforms = self._transform_source(p)
@@ -553,7 +556,7 @@ class PredictorNode(LifecycleNode):
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
                 frame_period_ns=out.frame_period_ns, positions_m=out.forecast_m,
-                uncertainty_m=out.uncertainty_m)))
+                uncertainty_m=out.uncertainty_m, blend_weights=out.blend_weights)))
             arrival = self._arrival_ns.get(out.body_id)
             if arrival is not None:
                 self._latency_ms.append((time.perf_counter_ns() - arrival) / 1e6)

@@ -1,0 +1,193 @@
+# Copyright 2026 motionte_ros contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Per-body online expert blend of the model's forecast with the two simple ones.
+
+Three experts forecast every body, in its frame, pelvis included: the model
+('model'), the last pose held ('zero_velocity') and every joint moved on at
+its recent velocity ('constant_velocity').  Each body keeps a few recent
+forecasts of all three (one every sample_interval_s) and scores them as their
+truth arrives: each new observed frame is compared with each kept forecast
+read at its own lag (the nearest horizon frame), giving each expert's mean
+per-joint position error (MPJPE, pelvis included) at that horizon.  Each
+score's loss is the expert's error over the three experts' mean error in it,
+l_e in [0, 3]: dimensionless and bounded, so one learning rate serves
+horizons whose errors differ tenfold and one bad moment weighs no more than
+three times an average one.  Per horizon frame k the exponentially weighted
+mean of those losses, memory_s long, is each expert's recent loss L_e,k; the
+published forecast at k is the experts' forecasts weighted by
+
+    w_e,k  proportional to  exp(-learning_rate * L_e,k),
+
+exponential weights (Hedge, Freund and Schapire 1997) on discounted bounded
+losses, which track the best expert of the recent past rather than of the
+whole past: a switch takes about memory_s * ln(learning_rate * loss gap),
+whatever the size of the errors.  Horizon frames not yet scored borrow the
+losses of the nearest scored ones (early in a body the long horizons follow
+the short); before anything is scored the model is published alone.  Numpy
+only.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+EXPERTS: Tuple[str, ...] = ('model', 'zero_velocity', 'constant_velocity')
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class BlendConfig:
+    """How each body's experts are scored and weighted (see the module docstring)."""
+
+    # Chosen on the validation split with bench/bench_blend.py (docs/predictor.md).
+    learning_rate: float = 8.0        # eta on the recent loss (error / experts' mean error)
+    memory_s: float = 0.5             # time constant of each expert's recent loss
+    sample_interval_s: float = 0.1    # a forecast is kept for scoring at most this often
+
+    def __post_init__(self):
+        """Check the values; raise ValueError naming the bad one."""
+        checks = [(math.isfinite(self.learning_rate) and self.learning_rate >= 0,
+                   'learning_rate must be >= 0'),
+                  (self.memory_s > 0, 'memory_s must be > 0'),
+                  (self.sample_interval_s > 0, 'sample_interval_s must be > 0')]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f'BlendConfig: {message}')
+
+
+def simple_forecasts(window_m: np.ndarray, valid: np.ndarray, lag: int,
+                     period_s: float) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Return the last pose (B, 24, 3) and each joint's velocity (B, 24, 3) m/s of windows.
+
+    window_m (B, T, 24, 3): resampled poses at the model's rate, pelvis
+    included; valid (B, T, 24).  The velocity is over the last `lag` frames
+    (the Predictor's root_velocity_window_s), the pelvis's for a joint missing
+    at either end.  Zero velocity holds the last pose; constant velocity is
+    last + velocity * t (`expert_forecasts`).
+    """
+    last = window_m[:, -1]
+    lag = int(np.clip(lag, 1, window_m.shape[1] - 1))
+    velocity = (last - window_m[:, -1 - lag]) / (lag * period_s)
+    both = valid[:, -1] & valid[:, -1 - lag]
+    velocity = np.where(both[..., None], velocity, velocity[:, :1])
+    return last, velocity.astype(np.float32)
+
+
+def expert_forecasts(model_m: np.ndarray, last_m: np.ndarray, velocity_mps: np.ndarray,
+                     future_s: np.ndarray) -> np.ndarray:
+    """
+    Return the experts' forecasts (..., E, K, 24, 3) of the model's (..., K, 24, 3).
+
+    last_m, velocity_mps (..., 24, 3); future_s: each frame's time ahead, (K,) or (..., K).
+    """
+    held = np.broadcast_to(last_m[..., None, :, :], model_m.shape)
+    moving = last_m[..., None, :, :] + future_s[..., None, None] * velocity_mps[..., None, :, :]
+    return np.stack([model_m, held, moving.astype(model_m.dtype)], axis=-4)
+
+
+def blended(experts_m: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Return the weighted forecasts (..., K, 24, 3) of experts (..., E, K, 24, 3), (..., E, K)."""
+    return np.einsum('...ekjc,...ek->...kjc', experts_m, weights.astype(experts_m.dtype))
+
+
+class ExpertBlend:
+    """One body's experts' recent losses per horizon frame and the forecasts they are scored on."""
+
+    def __init__(self, config: BlendConfig, output_frames: int, frame_period_ns: int,
+                 num_joints: int):
+        """Hold forecasts of `output_frames` frames `frame_period_ns` apart."""
+        self.config = config
+        self.frame_period_ns = int(frame_period_ns)
+        self._future_s = np.arange(1, output_frames + 1) * self.frame_period_ns / NS_PER_S
+        horizon_ns = output_frames * self.frame_period_ns
+        capacity = int(math.ceil(horizon_ns / (config.sample_interval_s * NS_PER_S))) + 2
+        self.stamps_ns = np.zeros(capacity, dtype=np.int64)
+        self.used = np.zeros(capacity, dtype=bool)
+        self.model_m = np.zeros((capacity, output_frames, num_joints, 3), np.float32)
+        self.last_m = np.zeros((capacity, num_joints, 3), np.float32)
+        self.velocity_mps = np.zeros((capacity, num_joints, 3), np.float32)
+        self.loss = np.zeros((len(EXPERTS), output_frames))  # recent loss per expert, frame
+        self.updates = np.zeros(output_frames, dtype=np.int64)  # scores per horizon frame
+        self.scored = 0          # observed frames that scored a forecast
+        self._rate = 1.0 - math.exp(-config.sample_interval_s / config.memory_s)
+        self._last_kept_ns: Optional[int] = None
+        self._default = np.zeros((len(EXPERTS), output_frames), np.float32)
+        self._default[0] = 1.0
+
+    def weights(self) -> np.ndarray:
+        """Return the experts' weights per horizon frame, (E, K); each column sums to 1."""
+        seen = np.flatnonzero(self.updates)
+        if not len(seen):
+            return self._default.copy()
+        loss = self.loss
+        if len(seen) < loss.shape[1]:
+            k = np.arange(loss.shape[1])
+            loss = np.stack([np.interp(k, seen, row[seen]) for row in loss])
+        logits = -self.config.learning_rate * loss
+        w = np.exp(logits - logits.max(axis=0))
+        return (w / w.sum(axis=0)).astype(np.float32)
+
+    def remember(self, stamp_ns: int, model_m: np.ndarray, last_m: np.ndarray,
+                 velocity_mps: np.ndarray) -> bool:
+        """
+        Keep a forecast: the model's (K, J, 3), last pose and velocity (J, 3); False if not due.
+
+        Frame k of it is the pose at stamp_ns + (k + 1) frame periods.
+        """
+        interval_ns = self.config.sample_interval_s * NS_PER_S
+        if self._last_kept_ns is not None and stamp_ns - self._last_kept_ns < 0.75 * interval_ns:
+            return False
+        slot = int(np.argmin(np.where(self.used, self.stamps_ns, np.iinfo(np.int64).min)))
+        self.stamps_ns[slot] = stamp_ns
+        self.model_m[slot] = model_m
+        self.last_m[slot] = last_m
+        self.velocity_mps[slot] = velocity_mps
+        self.used[slot] = True
+        self._last_kept_ns = stamp_ns
+        return True
+
+    def observe(self, stamp_ns: int, pose_m: np.ndarray, valid: np.ndarray) -> int:
+        """
+        Score the observed pose (J, 3), pelvis included, against the kept forecasts.
+
+        valid (J,): the joints observed.  Each kept forecast is read at its
+        nearest horizon frame to the observation's time; forecasts whose last
+        frame has passed are dropped.  Return how many forecasts were scored.
+        """
+        lag = (stamp_ns - self.stamps_ns) / self.frame_period_ns - 1.0  # (P,) frames
+        last = self.model_m.shape[1] - 1
+        self.used &= lag <= last + 0.5
+        live = np.flatnonzero(self.used & (lag >= -0.5))
+        joints = np.asarray(valid, dtype=bool)
+        if not len(live) or not joints.any():
+            return 0
+        k = np.clip(np.rint(lag[live]).astype(np.intp), 0, last)  # (n,)
+        truth = pose_m[joints]  # (j, 3)
+        held = self.last_m[live][:, joints]  # (n, j, 3)
+        moving = held + self._future_s[k][:, None, None] * self.velocity_mps[live][:, joints]
+        model = self.model_m[live, k][:, joints]
+        error = np.stack([np.sqrt(((f - truth) ** 2).sum(-1)).mean(-1)
+                          for f in (model, held, moving)])  # (E, n) metres
+        loss = error / np.maximum(error.mean(axis=0), 1e-9)  # (E, n) in [0, E]
+        k, first = np.unique(k, return_index=True)  # one score per frame and observation
+        self.updates[k] += 1
+        rate = np.maximum(self._rate, 1.0 / self.updates[k])  # the plain mean at first
+        self.loss[:, k] += rate * (loss[:, first] - self.loss[:, k])
+        self.scored += 1
+        return len(live)
