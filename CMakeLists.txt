@@ -19,6 +19,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MotionFeatures.msg"
   "msg/ActionEstimate.msg"
   "msg/ForecastError.msg"
+  "msg/ZoneStatus.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)
@@ -32,7 +33,7 @@ install(DIRECTORY motionte_ros/
 
 # One executable per node under lib/<package>, where `ros2 run` and
 # `ros2 launch` look for them.
-set(MOTIONTE_NODES predictor_node replay_node evaluator_node)
+set(MOTIONTE_NODES predictor_node replay_node evaluator_node zone_node)
 foreach(node ${MOTIONTE_NODES})
   set(script "${CMAKE_CURRENT_BINARY_DIR}/${node}")
   file(WRITE "${script}"

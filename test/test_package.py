@@ -91,7 +91,7 @@ def test_cmake_build_of_the_tracked_sources_installs_everything(source_copy, tmp
     site = prefix / 'lib' / 'python3.11' / 'site-packages' / 'motionte_ros'
     assert (site / 'msg' / '__init__.py').exists()
     assert (site / 'skeleton.py').exists() and (site / 'ros' / 'conversions.py').exists()
-    for node in ('predictor_node', 'replay_node', 'evaluator_node'):
+    for node in ('predictor_node', 'replay_node', 'evaluator_node', 'zone_node'):
         assert os.access(prefix / 'lib' / 'motionte_ros' / node, os.X_OK)
     assert (prefix / 'bin' / 'motionte').exists()
     assert (prefix / 'share' / 'motionte_ros' / 'package.xml').exists()
