@@ -144,12 +144,15 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         # A clean 60 Hz stream of 120 frames for a new body, stamped in the recent past.
         motion = _motion(120)
         stamps = graph.now_ns() - 3 * 10 ** 9 + np.arange(120) * PERIOD_NS
+        expected = []
         reference = Predictor(loaded, PredictorConfig(
             forecast_interval_s=1 / 60, feature_layers=('bottleneck',), classify=True))
         for i, (s, pose) in enumerate(zip(stamps, motion)):
             graph.publish(conv.skeleton_to_msg(int(s), 'world', 'clean', NAMES, pose))
             if i > 0:  # the flood left max_bodies tracked: a new body gets a slot on frame 2
                 reference.add_frame('clean', int(s), 'world', NAMES, pose)
+                # Stepped at every frame as the node is: the blend scores what it forecast.
+                expected = reference.step(int(s)) or expected
             # In lock-step once forecasts flow, so a loaded machine loses no input frame.
             if i < 16:
                 time.sleep(0.02)
@@ -159,7 +162,8 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
         assert spin_until(graph.executor, lambda: any(
             f.stamp_ns == stamps[-1] for f in graph.forecasts('clean')), 20.0), \
             (tmp_path / 'node.log').read_text()
-        (expected,) = reference.step(int(stamps[-1]))
+        (expected,) = expected
+        assert expected.stamp_ns == stamps[-1] and expected.blend_weights[0].max() < 1.0
         (last,) = [f for f in graph.forecasts('clean') if f.stamp_ns == stamps[-1]]
 
         assert last.frame_id == 'world' and last.model_name == 'h_te'
@@ -192,6 +196,8 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
                                    expected.action_probabilities, atol=1e-5)
         markers = [m for a in graph.got[MarkerArray] for m in a.markers]
         assert any(m.ns == 'motionte/clean' and m.action == Marker.ADD for m in markers)
+        assert any(m.ns == 'motionte/clean' and m.type == Marker.LINE_STRIP
+                   and len(m.points) == 101 for m in markers)  # the pelvis trajectory
         # The stale body's markers are deleted, and the drops show in /diagnostics.
         assert spin_until(graph.executor, lambda: any(
             m.ns == 'motionte/clean' and m.action == Marker.DELETE
@@ -329,6 +335,12 @@ def test_marker_building_and_tracker_message_parsing():
     assert alphas[0] == 1.0 and alphas[1] > alphas[2] > alphas[3]  # fading with horizon
     deleted = conv.delete_body_markers(5, 'world', 'p1', 4)
     assert [(m.id, m.action) for m in deleted.markers] == [(i, Marker.DELETE) for i in range(4)]
+    # The forecast pelvis trajectory: one line from the observed pelvis through every frame.
+    path = observed[0] + np.linspace(0.01, 1.0, 100)[:, None] * np.array([1.0, 0.5, 0.0])
+    array = conv.body_markers(5, 'world', 'p1', observed, forecasts, pelvis_path_m=path)
+    line = array.markers[-1]
+    assert line.id == 4 and line.type == Marker.LINE_STRIP and len(line.points) == 101
+    assert (line.points[0].x, line.points[-1].x) == pytest.approx((observed[0, 0], path[-1, 0]))
 
     names = trackers.TRACKER_JOINT_NAMES['azure_kinect']
     msg = MarkerArray()

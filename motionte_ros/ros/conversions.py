@@ -426,6 +426,7 @@ _BONES = tuple((skeleton.PARENTS[j], j) for j in range(1, skeleton.NUM_JOINTS))
 OBSERVED_RGBA = (0.1, 0.8, 0.2, 1.0)
 FORECAST_RGB_NEAR = (1.0, 0.6, 0.0)   # first horizon: orange, most opaque
 FORECAST_RGB_FAR = (0.9, 0.0, 0.3)    # last horizon: red, most transparent
+PELVIS_PATH_RGBA = (0.1, 0.4, 1.0, 0.9)  # the forecast pelvis trajectory: blue
 
 
 def marker_namespace(body_id: str) -> str:
@@ -450,13 +451,16 @@ def _bone_marker(header: Header, ns: str, marker_id: int, positions_m: np.ndarra
 
 
 def body_markers(stamp_ns: int, frame_id: str, body_id: str, observed_m: np.ndarray,
-                 forecasts_m: Sequence[np.ndarray], lifetime_ns: int = 0) -> MarkerArray:
+                 forecasts_m: Sequence[np.ndarray], lifetime_ns: int = 0,
+                 pelvis_path_m: Optional[np.ndarray] = None) -> MarkerArray:
     """
     Build the markers of one body: the observed skeleton and forecasts at a few horizons.
 
     observed_m: (24, 3) metres (NaN joints are left out); forecasts_m: one
-    (24, 3) pose per horizon, nearest first, drawn with fading colour.  One
-    namespace per body (marker_namespace); ids 0 (observed), 1.. (horizons).
+    (24, 3) pose per horizon, nearest first, drawn with fading colour;
+    pelvis_path_m: (K, 3) the forecast pelvis at every frame, drawn as a line
+    from the observed pelvis.  One namespace per body (marker_namespace); ids
+    0 (observed), 1.. (horizons), then the pelvis trajectory.
     """
     header = _header(stamp_ns, frame_id)
     ns = marker_namespace(body_id)
@@ -468,6 +472,17 @@ def body_markers(stamp_ns: int, frame_id: str, body_id: str, observed_m: np.ndar
         rgb = [(1 - f) * a + f * b for a, b in zip(FORECAST_RGB_NEAR, FORECAST_RGB_FAR)]
         markers.append(_bone_marker(header, ns, i + 1, np.asarray(pose),
                                     (*rgb, 0.8 - 0.5 * f), 0.02, lifetime_ns))
+    if pelvis_path_m is not None:
+        path = np.concatenate([np.asarray(observed_m)[:1], np.asarray(pelvis_path_m)])
+        path = path[np.all(np.isfinite(path), axis=1)]
+        line = Marker(header=header, ns=ns, id=count + 1, type=Marker.LINE_STRIP,
+                      action=Marker.ADD, lifetime=ns_to_duration(lifetime_ns),
+                      points=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in path])
+        line.pose.orientation.w = 1.0
+        line.scale.x = 0.02
+        line.color = ColorRGBA(r=PELVIS_PATH_RGBA[0], g=PELVIS_PATH_RGBA[1],
+                               b=PELVIS_PATH_RGBA[2], a=PELVIS_PATH_RGBA[3])
+        markers.append(line)
     return MarkerArray(markers=markers)
 
 

@@ -582,12 +582,12 @@ class PredictorNode(LifecycleNode):
         k = [min(horizon_frame(h, self.predictor.fps), self.predictor.output_frames) - 1
              for h in sorted(self._params['marker_horizons_ms'])]
         previous = self._markers_of.get(out.body_id)
-        if previous is not None and (previous[0] != out.frame_id or previous[1] > 1 + len(k)):
+        if previous is not None and (previous[0] != out.frame_id or previous[1] > 2 + len(k)):
             self._delete_markers(out.body_id, out.stamp_ns)
-        self._markers_of[out.body_id] = (out.frame_id, 1 + len(k))
+        self._markers_of[out.body_id] = (out.frame_id, 2 + len(k))  # + the pelvis path
         self._markers_pub.publish(conv.body_markers(
             out.stamp_ns, out.frame_id, out.body_id, out.observed_m,
-            [out.forecast_m[i] for i in k]))
+            [out.forecast_m[i] for i in k], pelvis_path_m=out.forecast_m[:, 0]))
 
     def _delete_markers(self, body_id: str, stamp_ns: int):
         previous = self._markers_of.pop(body_id, None)
