@@ -12,10 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
+r"""
 Time of one `Predictor.step` for 1 and 10 bodies, without ROS: resampling, model, outputs.
 
-    python bench/bench_predictor_step.py [--model PATH] --json out/bench_predictor_step.json
+    python bench/bench_predictor_step.py [--model PATH] [--blend off] \
+        --json out/bench_predictor_step.json
 
 Every body gets one new frame at 30 Hz before each step, as from a tracker.
 Each case runs twice: as a tight loop (warm caches: the pure core's own
@@ -53,7 +54,7 @@ def _spin(seconds: float) -> None:
 
 
 def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0,
-               after_wake: str = 'nothing') -> dict:
+               after_wake: str = 'nothing', blend: bool = True) -> dict:
     """
     Return the median and p90 ms of `steps` steps of `bodies` bodies after a full window.
 
@@ -68,17 +69,18 @@ def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0,
         'one forward pass': lambda: model.forward_with_features(blank_window, dropout=False),
     }[after_wake]
     predictor = Predictor(loaded, PredictorConfig(classify=loaded.classifier is not None,
-                                                  feature_layers=('bottleneck',)))
+                                                  feature_layers=('bottleneck',), blend=blend))
     rng = np.random.default_rng(0)
     poses = skeleton.rest_pose_m() + rng.normal(scale=0.02, size=(bodies, 24, 3))
     stamp_ns = 1_700_000_000_000_000_000
-    times_s, inference_s = [], []
+    times_s, inference_s, add_s = [], [], []
     for i in range(60 + steps):  # 2 s of warm-up fills every window
         if idle_s and i >= 60:
             time.sleep(idle_s)
             with torch.inference_mode():
                 before_frame()
         stamp_ns += NS_PER_FRAME
+        added = time.perf_counter()
         for b in range(bodies):
             pose = poses[b] + 0.05 * np.sin(0.2 * i + b)
             predictor.add_frame(str(b), stamp_ns, 'world', skeleton.JOINT_NAMES, pose,
@@ -88,12 +90,14 @@ def time_steps(loaded, bodies: int, steps: int, idle_s: float = 0.0,
         if i >= 60:
             assert len(outputs) == bodies
             times_s.append(time.perf_counter() - start)
+            add_s.append(start - added)
             inference_s.append(predictor.last_inference_s)
     ordered = sorted(times_s)
     return {'bodies': bodies, 'steps': steps, 'idle_ms': 1e3 * idle_s, 'after_wake': after_wake,
             'step_ms_median': 1e3 * statistics.median(times_s),
             'step_ms_p90': 1e3 * ordered[int(0.9 * len(ordered))],
-            'inference_ms_median': 1e3 * statistics.median(inference_s)}
+            'inference_ms_median': 1e3 * statistics.median(inference_s),
+            'add_frames_ms_median': 1e3 * statistics.median(add_s), 'blend': blend}
 
 
 def main(argv=None) -> int:
@@ -103,6 +107,8 @@ def main(argv=None) -> int:
     parser.add_argument('--steps', type=int, default=300, help='timed steps per case')
     parser.add_argument('--idle-ms', type=float, default=16.7,
                         help='sleep before each frame in the second run of each case')
+    parser.add_argument('--blend', choices=('on', 'off'), default='on',
+                        help="the Predictor's per-body expert blend (default on, as the node)")
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
     cpu.use_cpu(1)
@@ -111,18 +117,20 @@ def main(argv=None) -> int:
         print('no shipped model: pass --model PATH', file=sys.stderr)
         return 1
     loaded = checkpoint.load(path)
-    rows = [time_steps(loaded, bodies, args.steps, idle_ms / 1e3)
+    blend = args.blend == 'on'
+    rows = [time_steps(loaded, bodies, args.steps, idle_ms / 1e3, blend=blend)
             for bodies in (1, 10) for idle_ms in (0.0, args.idle_ms)]
     if args.idle_ms:
-        rows += [time_steps(loaded, 1, args.steps, args.idle_ms / 1e3, after_wake)
+        rows += [time_steps(loaded, 1, args.steps, args.idle_ms / 1e3, after_wake, blend)
                  for after_wake in ('spin 2 ms', 'one forward pass')]
-    print(f'model: {path}, 1 torch thread; idle: ms asleep before each frame (0: warm caches)')
+    print(f'model: {path}, 1 torch thread, blend {args.blend}; idle: ms asleep before each '
+          'frame (0: warm caches)')
     print(f"{'bodies':>6} {'idle ms':>7} {'then, untimed':>16} {'step ms':>8} {'p90 ms':>7} "
-          f"{'of it inference ms':>19}")
+          f"{'of it inference ms':>19} {'add_frame ms':>13}")
     for r in rows:
         print(f"{r['bodies']:6d} {r['idle_ms']:7.1f} {r['after_wake']:>16} "
               f"{r['step_ms_median']:8.3f} {r['step_ms_p90']:7.3f} "
-              f"{r['inference_ms_median']:19.3f}")
+              f"{r['inference_ms_median']:19.3f} {r['add_frames_ms_median']:13.3f}")
     if args.json:
         write_json(args.json, {'model': str(path), 'results': rows})
     return 0

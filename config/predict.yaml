@@ -20,7 +20,7 @@
     uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2
     adapt_uncertainty: true       # each body's std follows its own forecasts' errors
     blend: true                   # model / zero / constant velocity by each body's own errors
-    blend_learning_rate: 8.0      # weights ~ exp(-this * error / experts' mean error)
+    blend_learning_rate: 4.0      # weights ~ exp(-this * error / experts' mean error)
     blend_memory_s: 0.5           # time constant of the experts' recent errors, s
     max_bodies: 10
     stale_timeout_s: 1.0

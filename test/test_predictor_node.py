@@ -163,7 +163,7 @@ def test_node_forecasts_correctly_over_dds_even_after_bad_input(tmp_path, model_
             f.stamp_ns == stamps[-1] for f in graph.forecasts('clean')), 20.0), \
             (tmp_path / 'node.log').read_text()
         (expected,) = expected
-        assert expected.stamp_ns == stamps[-1] and expected.blend_weights[0].max() < 1.0
+        assert expected.stamp_ns == stamps[-1] and expected.blend.weights[0].max() < 1.0
         (last,) = [f for f in graph.forecasts('clean') if f.stamp_ns == stamps[-1]]
 
         assert last.frame_id == 'world' and last.model_name == 'h_te'

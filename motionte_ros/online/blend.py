@@ -55,7 +55,7 @@ class BlendConfig:
     """How each body's experts are scored and weighted (see the module docstring)."""
 
     # Chosen on the validation split with bench/bench_blend.py (docs/predictor.md).
-    learning_rate: float = 8.0        # eta on the recent loss (error / experts' mean error)
+    learning_rate: float = 4.0        # eta on the recent loss (error / experts' mean error)
     memory_s: float = 0.5             # time constant of each expert's recent loss
     sample_interval_s: float = 0.1    # a forecast is kept for scoring at most this often
 
@@ -101,9 +101,33 @@ def expert_forecasts(model_m: np.ndarray, last_m: np.ndarray, velocity_mps: np.n
     return np.stack([model_m, held, moving.astype(model_m.dtype)], axis=-4)
 
 
-def blended(experts_m: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Return the weighted forecasts (..., K, 24, 3) of experts (..., E, K, 24, 3), (..., E, K)."""
-    return np.einsum('...ekjc,...ek->...kjc', experts_m, weights.astype(experts_m.dtype))
+def blended(model_m: np.ndarray, last_m: np.ndarray, velocity_mps: np.ndarray,
+            weights: np.ndarray, future_s: np.ndarray) -> np.ndarray:
+    """
+    Return the experts' forecasts weighted (B, K, 24, 3), without making each one.
+
+    model_m (B, K, 24, 3); last_m, velocity_mps (B, 24, 3); weights (B, E, K);
+    future_s (K,): model * w_model + last * (w_zero + w_const) + velocity *
+    t * w_const, the sum of expert_forecasts weighted.
+    """
+    w = weights.astype(model_m.dtype)[..., None, None]  # (B, E, K, 1, 1)
+    held = last_m[:, None] * (w[:, 1] + w[:, 2])
+    moving = velocity_mps[:, None] * (w[:, 2] * future_s.astype(model_m.dtype)[:, None, None])
+    return model_m * w[:, 0] + held + moving
+
+
+@dataclass(frozen=True)
+class BlendOutput:
+    """One body's blend: the experts' weights and what their forecasts are made of."""
+
+    weights: np.ndarray       # (E, K) float32 in EXPERTS order; each column sums to 1
+    model_m: np.ndarray       # (K, 24, 3) the model's own forecast
+    last_m: np.ndarray        # (24, 3) the last pose (zero velocity)
+    velocity_mps: np.ndarray  # (24, 3) each joint's velocity (constant velocity)
+
+    def experts_m(self, future_s: np.ndarray) -> np.ndarray:
+        """Return the experts' forecasts (E, K, 24, 3); future_s (K,) each frame's time ahead."""
+        return expert_forecasts(self.model_m, self.last_m, self.velocity_mps, future_s)
 
 
 class ExpertBlend:
@@ -177,17 +201,17 @@ class ExpertBlend:
         joints = np.asarray(valid, dtype=bool)
         if not len(live) or not joints.any():
             return 0
+        # Forecasts kept 0.1 s apart read distinct frames: one score per frame.
         k = np.clip(np.rint(lag[live]).astype(np.intp), 0, last)  # (n,)
-        truth = pose_m[joints]  # (j, 3)
-        held = self.last_m[live][:, joints]  # (n, j, 3)
-        moving = held + self._future_s[k][:, None, None] * self.velocity_mps[live][:, joints]
-        model = self.model_m[live, k][:, joints]
-        error = np.stack([np.sqrt(((f - truth) ** 2).sum(-1)).mean(-1)
-                          for f in (model, held, moving)])  # (E, n) metres
+        held = self.last_m[live] - pose_m  # (n, J, 3) errors of zero velocity
+        moving = held + self._future_s[k][:, None, None] * self.velocity_mps[live]
+        model = self.model_m[live, k] - pose_m
+        diffs = np.stack([model, held, moving])  # (E, n, J, 3)
+        norms = np.sqrt(np.einsum('enjc,enjc->enj', diffs, diffs))
+        error = (norms @ joints) / joints.sum()  # (E, n) metres, over the observed joints
         loss = error / np.maximum(error.mean(axis=0), 1e-9)  # (E, n) in [0, E]
-        k, first = np.unique(k, return_index=True)  # one score per frame and observation
         self.updates[k] += 1
         rate = np.maximum(self._rate, 1.0 / self.updates[k])  # the plain mean at first
-        self.loss[:, k] += rate * (loss[:, first] - self.loss[:, k])
+        self.loss[:, k] += rate * (loss - self.loss[:, k])
         self.scored += 1
         return len(live)

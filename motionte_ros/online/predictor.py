@@ -44,8 +44,8 @@ from motionte_ros.models.classifier import RecentMeanPose
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 from motionte_ros.online import label_filter
 from motionte_ros.online import trackers
-from motionte_ros.online.blend import BlendConfig, expert_forecasts, ExpertBlend
-from motionte_ros.online.blend import blended, simple_forecasts
+from motionte_ros.online.blend import BlendConfig, blended, BlendOutput, ExpertBlend
+from motionte_ros.online.blend import simple_forecasts
 from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 from motionte_ros.online.label_filter import LabelFilterConfig
 import numpy as np
@@ -102,7 +102,7 @@ class PredictorConfig:
     adapt_uncertainty: bool = True
     uncertainty_adaptation: IntervalAdaptationConfig = IntervalAdaptationConfig()
     # Publish each body's blend of the model, zero and constant velocity, weighted per
-    # horizon by their own recent errors (blend.py); the weights are BodyOutput.blend_weights.
+    # horizon by their own recent errors (blend.py); the weights are in BodyOutput.blend.
     blend: bool = True
     expert_blend: BlendConfig = BlendConfig()
     joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
@@ -167,8 +167,7 @@ class BodyOutput:
     padded: bool                    # the window was padded with the first frame (warm-up)
     action: Optional[label_filter.ActionLabel] = None  # the published label (classify)
     uncertainty_scale: Optional[np.ndarray] = None  # (K,) adapt_uncertainty's factor in it
-    blend_weights: Optional[np.ndarray] = None  # (E, K) float32 of blend.EXPERTS (blend on)
-    expert_forecasts_m: Optional[np.ndarray] = None  # (E, K, 24, 3) each one's (blend on)
+    blend: Optional[BlendOutput] = None  # the experts' weights (E, K) and forecasts (blend on)
 
 
 class _Body:
@@ -595,7 +594,7 @@ class Predictor:
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
         relative = forecast + mean_m[:, None]  # about the root
         positions = relative + future_roots[:, :, None]
-        positions, weights, experts = self._blend(bodies, positions, x, mean_m, roots_m, valid)
+        positions, blends = self._blend(bodies, positions, x, mean_m, roots_m, valid)
         scales = self._adapt_uncertainty(bodies, relative, spread)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
@@ -609,24 +608,23 @@ class Predictor:
                 action_probabilities=None if probs is None else probs[i].astype(np.float32),
                 observed_m=body.observed_m.copy(), padded=bool(padded[i]),
                 action=actions[i], uncertainty_scale=None if spread is None else scales[i],
-                blend_weights=None if weights is None else weights[i],
-                expert_forecasts_m=None if experts is None else experts[i]))
+                blend=blends[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
         return outputs
 
     def _blend(self, bodies: Sequence[_Body], model_m: np.ndarray, x: np.ndarray,
                mean_m: np.ndarray, roots_m: np.ndarray, valid: np.ndarray
-               ) -> Tuple[np.ndarray, Optional[np.ndarray], Optional[np.ndarray]]:
+               ) -> Tuple[np.ndarray, List[Optional[BlendOutput]]]:
         """
-        Return the published forecasts (B, K, 24, 3), the experts' weights (B, E, K) and theirs.
+        Return the published forecasts (B, K, 24, 3) and each body's BlendOutput (or None).
 
         The model's forecasts model_m are blended with zero and constant
         velocity of the windows x (B, T, 24, 3) (less mean_m, about roots_m),
         by each body's weights; each body keeps the three to score them.
         """
         if not self.config.blend:
-            return model_m, None, None
+            return model_m, [None] * len(bodies)
         window_m = x + mean_m[:, None] + roots_m[:, :, None]
         last_m, velocity_mps = simple_forecasts(window_m, valid, self._root_lag, self._period_s)
         weights = []
@@ -637,8 +635,9 @@ class Predictor:
             weights.append(body.blend.weights())
             body.blend.remember(body.last_stamp_ns, forecast_m, last, velocity)
         weights = np.stack(weights)
-        experts = expert_forecasts(model_m, last_m, velocity_mps, self._future_k)
-        return blended(experts, weights), weights, experts
+        outputs = [BlendOutput(w, m, last, v)
+                   for w, m, last, v in zip(weights, model_m, last_m, velocity_mps)]
+        return blended(model_m, last_m, velocity_mps, weights, self._future_k), outputs
 
     def _adapt_uncertainty(self, bodies: Sequence[_Body], relative_m: np.ndarray,
                            spread: Optional[np.ndarray]) -> List[np.ndarray]:

@@ -118,7 +118,7 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         'weighted per horizon by their own recent errors (weights in the forecast: '
         'blend_experts, blend_weights); false: the model alone'),
     'blend_learning_rate': ParameterSpec(
-        8.0, 'blend: weights proportional to exp(-this * recent loss), the loss an '
+        4.0, 'blend: weights proportional to exp(-this * recent loss), the loss an '
         "expert's error over the experts' mean error at that horizon; 0 = equal weights",
         low=0.0, high=100.0),
     'blend_memory_s': ParameterSpec(

@@ -556,7 +556,8 @@ class PredictorNode(LifecycleNode):
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
                 frame_period_ns=out.frame_period_ns, positions_m=out.forecast_m,
-                uncertainty_m=out.uncertainty_m, blend_weights=out.blend_weights)))
+                uncertainty_m=out.uncertainty_m,
+                blend_weights=None if out.blend is None else out.blend.weights)))
             arrival = self._arrival_ns.get(out.body_id)
             if arrival is not None:
                 self._latency_ms.append((time.perf_counter_ns() - arrival) / 1e6)
