@@ -45,6 +45,7 @@ from typing import Dict, List, Sequence, Tuple
 from motionte_ros import cpu
 from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
+from motionte_ros.data.dataset import add_data_arguments, data_arguments
 from motionte_ros.metrics import horizon_frame, HORIZONS_MS
 from motionte_ros.models import checkpoint
 from motionte_ros.online import trackers
@@ -94,11 +95,11 @@ def read_kinect_v2_csv(path) -> Recording:
                      (joints[..., 3] > 0).astype(np.float64), KINECT_V2_JOINTS)
 
 
-def split_recordings(split: str, data_root: str = '') -> Tuple[List[Recording], float]:
+def split_recordings(split: str, data: Dict) -> Tuple[List[Recording], float]:
     """Return the encoder dataset's recordings of one split (60 Hz, standard joints)."""
     from motionte_ros.config import from_dict
     from motionte_ros.data.dataset import build_dataset, DataConfig
-    config = from_dict(DataConfig, {'data_root': data_root} if data_root else {}, where='data')
+    config = from_dict(DataConfig, data, where='data')
     ds = build_dataset(config)
     fps = float(config.fps)
     out = []
@@ -247,7 +248,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--checkpoint', default='models/h_te_cmu.pt')
     parser.add_argument('--split', default='test', choices=('train', 'val', 'test', 'none'))
-    parser.add_argument('--data', default='', help='data root (default: ../shared/data)')
+    add_data_arguments(parser)  # --data, --test-subjects: as motionte evaluate
     parser.add_argument('--kinect', default='', help='folder of Kinect v2 CSV recordings')
     parser.add_argument('--learning-rates', type=float, nargs='*',
                         default=[BlendConfig.learning_rate])
@@ -263,7 +264,7 @@ def main(argv=None) -> int:
     ckpt = checkpoint.load(args.checkpoint)
     sets = {}
     if args.split != 'none':
-        recs, _ = split_recordings(args.split, args.data)
+        recs, _ = split_recordings(args.split, data_arguments({}, args))
         sets[f'split {args.split}'] = recs[:args.max_recordings or None]
     if args.kinect:
         sets['kinect_v2'] = [read_kinect_v2_csv(p) for p in sorted(Path(args.kinect).glob(

@@ -67,6 +67,8 @@ DATA_CASES = [
      lambda r: [Path(t).stem for t in r['trials']]),
     ('bench_data.py', [], lambda r: [f'{s}_' for s in r['config']['test_subjects']]),
     ('up_axis_angles.py', [], lambda r: [row['trial'] for row in r['rows']]),
+    ('bench_blend.py', ['--checkpoint', 'CKPT', '--skip-s', '0.5'],
+     lambda r: list(r['runs'][0]['sets']['split test']['per_recording_mm'])),
 ]
 
 
