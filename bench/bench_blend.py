@@ -168,7 +168,6 @@ def reblend(s: Dict, rec: Recording, blend: BlendConfig, ks: Sequence[int]
     j = 0
     n = len(s['stamp_ns'])
     for i, stamp in enumerate(rec.stamps_ns):
-        b.observe(int(stamp), s['truth'][i], s['truth_valid'][i])
         while j < n and s['frame'][j] == i:
             w = b.weights()
             if j in s['kept']:
@@ -176,6 +175,7 @@ def reblend(s: Dict, rec: Recording, blend: BlendConfig, ks: Sequence[int]
             forecasts.append(np.einsum('ehjc,eh->hjc', s['experts'][j], w[:, ks]))
             weights.append(w[:, ks])
             j += 1
+        b.observe(int(stamp), s['truth'][i], s['truth_valid'][i])  # after the step, as in it
     return np.array(forecasts), np.array(weights)
 
 

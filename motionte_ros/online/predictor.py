@@ -192,6 +192,7 @@ class _Body:
         self.history: Optional[FeatureHistory] = None  # the classifier's recent features
         self.intervals: Optional[IntervalAdaptation] = None  # made by the first sigma
         self.blend: Optional[ExpertBlend] = None  # made by the first forecast (blend on)
+        self.unscored: deque = deque(maxlen=capacity)  # frames the blend has not scored yet
         self.recent: Optional[RecentMeanPose] = None   # the classifier's recent mean pose
 
     def reset(self, frame_id: str) -> None:
@@ -200,6 +201,7 @@ class _Body:
         self.history = None
         self.intervals = None
         self.blend = None
+        self.unscored.clear()
         self.recent = None
         self.count = 0
         self.frames = 0
@@ -425,8 +427,8 @@ class Predictor:
         body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
         if body.intervals is not None:
             body.intervals.observe(stamp_ns, centred, mapped_valid)
-        if body.blend is not None:
-            body.blend.observe(stamp_ns, centred + root, mapped_valid)
+        if body.blend is not None:  # scored after the next forecast (score_observations)
+            body.unscored.append((stamp_ns, centred + root, mapped_valid))
         self._track_recent_mean(body, stamp_ns, centred, mapped_valid)
         body.last_seen_ns = now_ns
         self.counts['accepted'] += 1
@@ -562,8 +564,15 @@ class Predictor:
         x = (centred - mean_m[:, None]) * valid[..., None]  # missing joints: zero
         return x, mean_m, window[..., _ROOT], padded, valid
 
-    def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
-        """Forecast every due body (new data, window ready), or only those of `body_ids`."""
+    def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None,
+             score: bool = True) -> List[BodyOutput]:
+        """
+        Forecast every due body (new data, window ready), or only those of `body_ids`.
+
+        With `score` the blend then scores the frames that arrived
+        (score_observations); a caller that publishes first passes False and
+        calls score_observations after publishing.
+        """
         if body_ids is None:
             candidates = list(self._bodies.items())
         else:
@@ -571,6 +580,8 @@ class Predictor:
                           if b in self._bodies]
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
+            if score:
+                self.score_observations([b for b, _ in candidates])
             return []
         bodies = [body for _, body in due]
         x, mean_m, roots_m, padded, valid = self._windows(bodies)
@@ -611,7 +622,20 @@ class Predictor:
                 blend=blends[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
+        if score:
+            self.score_observations([b for b, _ in candidates])
         return outputs
+
+    def score_observations(self, body_ids: Optional[Sequence[str]] = None) -> int:
+        """Score the frames that arrived against each body's kept forecasts (blend); count them."""
+        scored = 0
+        for body_id in self._bodies if body_ids is None else body_ids:
+            body = self._bodies.get(body_id)
+            while body is not None and body.unscored:
+                stamp_ns, pose_m, valid = body.unscored.popleft()
+                body.blend.observe(stamp_ns, pose_m, valid)
+                scored += 1
+        return scored
 
     def _blend(self, bodies: Sequence[_Body], model_m: np.ndarray, x: np.ndarray,
                mean_m: np.ndarray, roots_m: np.ndarray, valid: np.ndarray

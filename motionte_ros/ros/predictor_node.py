@@ -371,11 +371,12 @@ class PredictorNode(LifecycleNode):
                     if self._ingest(frame, arrival_ns):
                         touched.append(frame.body_id)
             if touched and self._params['infer_on_input']:
-                outputs = self.predictor.step(self._now_ns(), touched)
+                outputs = self.predictor.step(self._now_ns(), touched, score=False)
                 self._publish_forecasts(outputs)
                 published.extend(outputs)
             msgs = self._take_queued(MAX_DRAIN - taken)
             taken += len(msgs)
+        self.predictor.score_observations()  # the blend's scoring, after publishing
         self._publish_side_outputs(published)
 
     def _frames_of(self, msg) -> tuple:
@@ -512,8 +513,9 @@ class PredictorNode(LifecycleNode):
         if self._input_sub is None:  # deactivated while this tick was due
             return
         if not self._params['infer_on_input']:
-            outputs = self.predictor.step(self._now_ns())
+            outputs = self.predictor.step(self._now_ns(), score=False)
             self._publish_forecasts(outputs)
+            self.predictor.score_observations()
             self._publish_side_outputs(outputs)
         # Markers are drawn here, off the input path (about 0.3 ms a body), only
         # while someone subscribes to them, and input that queues up meanwhile
