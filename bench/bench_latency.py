@@ -70,7 +70,8 @@ def _model_path(arg: str, folder: Path) -> Path:
 
 
 def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, duration_s: float,
-                 warmup_s: float, num_threads: int, executor_name: str = 'single') -> dict:
+                 warmup_s: float, num_threads: int, executor_name: str = 'single',
+                 node_params=()) -> dict:
     """Run one node process and one publisher; return latency percentiles and node figures."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -88,6 +89,8 @@ def run_scenario(model_path: Path, mode: str, bodies: int, rate_hz: float, durat
                 '-p', f'model_path:={model_path}', '-p', 'input_topic:=/bench/skeletons',
                 '-p', f'infer_on_input:={"true" if mode == "callback" else "false"}',
                 '-p', f'num_threads:={num_threads}', '-p', f'predict_rate_hz:={rate_hz}']
+        for param in node_params:
+            args += ['-p', param]
     node_proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                  env=dict(os.environ, MOTIONTE_EXECUTOR=executor_name))
     rclpy.init()
@@ -195,6 +198,8 @@ def main(argv=None) -> int:
     parser.add_argument('--executors', default='single',
                         help="the node's executors to compare: single,events "
                         '($MOTIONTE_EXECUTOR of the node process)')
+    parser.add_argument('--node-params', nargs='*', default=[], metavar='NAME:=VALUE',
+                        help='more predictor parameters, e.g. blend:=false')
     parser.add_argument('--json', type=Path, help='write the results here')
     args = parser.parse_args(argv)
     os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
@@ -202,7 +207,8 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         model_path = _model_path(args.model, Path(tmp))
         results = [{**run_scenario(model_path, mode, bodies, rate, args.duration_s,
-                                   args.warmup_s, args.num_threads, executor), 'run': run}
+                                   args.warmup_s, args.num_threads, executor,
+                                   args.node_params), 'run': run}
                    for run in range(args.runs)
                    for mode in args.modes.split(',') for bodies, rate in SCENARIOS
                    for executor in args.executors.split(',')]
