@@ -162,7 +162,10 @@ def test_camera_frame_input_with_its_static_transform_forecasts_as_upright_input
     """
     motion = _cmu_motion(300)  # 5 s
     framed_log, plain_log = tmp_path / 'framed.log', tmp_path / 'plain.log'
-    with node_process(_args(model_path, *_static_params(), name='framed'), framed_log), \
+    # blend off: each body's blend follows the forecasts the node made of it, which a
+    # loaded host batches differently for the two bodies (a backlog skips frames).
+    with node_process(_args(model_path, *_static_params(), 'blend:=false', name='framed'),
+                      framed_log), \
             node_process(_args(model_path, name='plain'), plain_log), \
             ros_context() as context:
         graph = _Graph(context, ('framed', 'plain'))
