@@ -6,8 +6,9 @@
     model_path: ''                # '' = the shipped model (share/motionte_ros/models/*.pt)
     input_topic: skeletons
     input_type: skeleton          # skeleton | kinect_markers | pose_array
-    joint_mapping: standard       # standard | azure_kinect | zed_body_34 | zed_body_38 |
-                                  # mediapipe_33 | 24 comma-separated names (a+b, '' missing)
+    joint_mapping: standard       # standard | azure_kinect | kinect_v2 | zed_body_34 |
+                                  # zed_body_38 | mediapipe_33 | 24 comma-separated names
+                                  # (a+b, '' missing)
     pose_array_joint_order: ''    # PoseArray only: preset or comma-separated names
     pose_array_body_id: '0'       # PoseArray only: the body_id of its poses
     predict_rate_hz: 60.0         # forecasts per second per body at most
@@ -26,7 +27,7 @@
     stale_timeout_s: 1.0
     max_gap_s: 0.5                # a longer gap resets the body's buffer
     warmup: pad                   # pad | wait (see docs/predictor.md for the measured cost)
-    extrapolate_root: false
+    root_motion: learned          # learned | held | constant_velocity (the pelvis trajectory)
     input_qos: sensor_data        # sensor_data (best effort) | reliable | best_effort
     output_qos: reliable          # reliable | best_effort | sensor_data
     qos_depth: 100                # queue depth of input and outputs (no silent loss on a slow tick)

@@ -96,8 +96,10 @@ def test_bad_settings_are_rejected():
 
 def test_hysteresis_keeps_the_label_through_a_near_tie():
     a, b = np.array([0.52, 0.48, 0.0]), np.array([0.48, 0.52, 0.0])
-    plain = LabelFilter(3, LabelFilterConfig(hysteresis=1.0))
-    sticky = LabelFilter(3, LabelFilterConfig(hysteresis=2.0))
+    # start_belief 0: the near tie never reaches the default start belief; this is about
+    # the label once started.
+    plain = LabelFilter(3, LabelFilterConfig(hysteresis=1.0, start_belief=0.0))
+    sticky = LabelFilter(3, LabelFilterConfig(hysteresis=2.0, start_belief=0.0))
     flips = {id(plain): 0, id(sticky): 0}
     last = {}
     for i in range(300):
@@ -110,3 +112,28 @@ def test_hysteresis_keeps_the_label_through_a_near_tie():
     assert flips[id(plain)] >= 10 and flips[id(sticky)] == 0
     with pytest.raises(ValueError, match='hysteresis'):
         LabelFilterConfig(hysteresis=0.5)
+
+
+def test_a_new_body_is_unknown_until_a_belief_reaches_the_start_threshold():
+    # Ten classes and unknown; the first windows favour class 3 weakly (its belief after
+    # the first window is 0.39, as the shipped classifier gives a new body), then clearly.
+    weak = np.full(11, 0.48 / 9)
+    weak[3], weak[10] = 0.39, 0.13
+    strong = np.full(11, 0.02)
+    strong[3], strong[10] = 0.7, 0.12
+    f = LabelFilter(11)
+    published, beliefs = [], []
+    for i in range(12):
+        belief = f.update(weak if i < 3 else strong, T0_NS + i * PERIOD_NS)
+        published.append(f.index)
+        beliefs.append(belief[3])
+    assert beliefs[0] == pytest.approx(0.39, abs=0.01)
+    # unknown (index 10) while class 3's belief is under the start belief (0.6 by
+    # default), then class 3 and no other: one change.
+    first_known = published.index(3)
+    assert all(b < 0.6 for b in beliefs[:first_known]) and beliefs[first_known] >= 0.6
+    assert published[:first_known] == [10] * first_known and first_known >= 1
+    assert published[first_known:] == [3] * (12 - first_known)
+    assert LabelFilterConfig().start_belief == 0.6
+    with pytest.raises(ValueError, match='start_belief'):
+        LabelFilterConfig(start_belief=1.5)

@@ -64,7 +64,7 @@ def _messages(rng):
         ActionEstimate: (conv.action_to_msg(STAMP_NS, 'world', 'b7', action), action),
         ForecastError: (conv.forecast_error_to_msg(STAMP_NS, 'world', 'b7', 'h_te',
                                                    [80, 160, 320], [10.5, 20.25, 40.0],
-                                                   [3, 2, 1]), None),
+                                                   [3, 2, 1], [30.5, 60.25, 120.0]), None),
         ZoneStatus: (conv.zone_status_to_msg(STAMP_NS, 'world', 'b7', zone, 0.95), zone),
     }
 
@@ -106,6 +106,8 @@ def _check(msg_type, received, expected):
         np.testing.assert_array_equal(horizons, [80, 160, 320])
         np.testing.assert_array_equal(errors, np.float32([10.5, 20.25, 40.0]))
         np.testing.assert_array_equal(counts, [3, 2, 1])
+        np.testing.assert_array_equal(np.frombuffer(received.global_error_mm, np.float32),
+                                      np.float32([30.5, 60.25, 120.0]))
     elif msg_type is ZoneStatus:
         stamp_ns, body_id, reading = conv.zone_status_from_msg(received)
         assert (stamp_ns, body_id, received.entry_joint) == (STAMP_NS, 'b7', 'right_wrist')

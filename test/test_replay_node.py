@@ -225,3 +225,69 @@ def test_the_replay_node_does_not_import_torch():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == '[]', out.stdout[:300]
+
+
+KINECT_CSV = REPO / 'test' / 'fixtures' / 'kinect_v2' / 'laban' / \
+    'Ges06_chickenwing_lines11-70.csv'
+
+
+def test_a_kinect_csv_replays_into_the_predictor_with_its_gaps_and_confidences(
+        tmp_path, tiny_checkpoint):
+    with ros_context() as context, node_process(_node_args(
+            'predictor_node', ('model_path', tiny_checkpoint), ('input_topic', 'skeletons')),
+            tmp_path / 'predictor.log') as predictor, node_process(_node_args(
+            'replay_node', ('files', f'[{KINECT_CSV}]'), ('wait_for_subscribers', 2),
+            ('loop', 'false')), tmp_path / 'replay.log') as replay:
+        probe = _Probe(context)
+        forecasts = []
+        probe.node.create_subscription(MotionForecast, 'motion_predictor/forecast',
+                                       lambda m: forecasts.append(conv.forecast_from_msg(m)),
+                                       RELIABLE)
+        # 60 CSV lines at 30 Hz, one of them 66 ms after the one before (a gap frame).
+        assert spin_until(probe.executor, lambda: len(probe.received) >= 60, 60.0), \
+            (tmp_path / 'replay.log').read_text()[-2000:]
+        assert spin_until(probe.executor, lambda: forecasts and forecasts[-1].stamp_ns
+                          == probe.received[-1][1].stamp_ns, 30.0), \
+            (tmp_path / 'predictor.log').read_text()[-2000:]
+        probe.spin_for(0.3)
+        assert _stop(replay) == 0 and _stop(predictor) == 0
+        probe.close()
+    frames = [frame for _, frame in probe.received]
+    assert len(frames) == 60
+    steps_ms = np.diff([f.stamp_ns for f in frames]) / 1e6
+    assert np.sum(steps_ms > 50) == 1 and np.median(steps_ms) == pytest.approx(33.3, abs=0.2)
+    confidence = np.stack([f.confidence for f in frames])
+    assert (confidence == 0.5).any() and (confidence.max(axis=1) > 0).all()
+    assert 'RelativeTime' in (tmp_path / 'replay.log').read_text()
+    # Forecasts on the standard body within the played stamps, the last from the last frame
+    # (a loaded host's predictor may batch frames that queued up).
+    stamps = [f.stamp_ns for f in frames]
+    assert all(stamps[0] <= f.stamp_ns <= stamps[-1] for f in forecasts)
+    assert forecasts[-1].stamp_ns == stamps[-1] and len(forecasts) >= 10
+    assert forecasts[-1].joint_names == skeleton.JOINT_NAMES
+    assert np.isfinite(forecasts[-1].positions_m).all()
+
+
+def test_a_one_pass_replay_exits_0_when_done_unless_told_to_stay(tmp_path):
+    """loop:=false: exit_when_done (default) ends the process with 0 after the last frame."""
+    duration_s = len(read_recording(CLIP).positions_m) / 120.0
+    tail = ('start_offset_s', round(duration_s - 0.5, 3))  # the last 0.5 s: 60 frames
+    with ros_context() as context, \
+            node_process(_node_args('replay_node', ('files', f'[{CLIP}]'), tail,
+                                    ('wait_for_subscribers', 1), ('loop', 'false')),
+                         tmp_path / 'done.log') as done, \
+            node_process(_node_args('replay_node', ('files', f'[{CLIP}]'), tail,
+                                    ('wait_for_subscribers', 1), ('loop', 'false'),
+                                    ('exit_when_done', 'false')),
+                         tmp_path / 'stays.log') as stays:
+        probe = _Probe(context)
+        assert spin_until(probe.executor, lambda: done.poll() is not None, 60.0), \
+            (tmp_path / 'done.log').read_text()
+        assert done.returncode == 0, (tmp_path / 'done.log').read_text()
+        assert 'exiting (exit_when_done)' in (tmp_path / 'done.log').read_text()
+        probe.spin_for(2.0)  # the other has finished too (same clip part), and stays up
+        assert 'finished' in (tmp_path / 'stays.log').read_text()
+        assert stays.poll() is None
+        assert _stop(stays) == 0
+        probe.close()
+    assert len(probe.received) >= 2 * 59  # both published their part before ending

@@ -29,6 +29,9 @@ import re
 from typing import Dict, Optional, Tuple
 
 INDEX_FILE = 'INDEX.tsv'
+# The notes of a row that repeats a trial of another format to check its retargeting
+# (cmu/deepmimic/ trials also in asfamc/ or bvh/): never read as more motion.
+CROSS_CHECK_NOTE = 'CROSS-CHECK ONLY'
 DESCRIPTIONS_FILE = 'cmu_trial_descriptions.csv'
 _TRIAL_NAME = re.compile(r'^(\d+)_(\d+)')
 
@@ -48,6 +51,11 @@ class CmuIndexEntry:
     valid: bool
     notes: str
 
+    @property
+    def cross_check(self) -> bool:
+        """Return True for a copy of a trial kept only to check a retargeting (not motion)."""
+        return CROSS_CHECK_NOTE in self.notes
+
 
 @dataclass(frozen=True)
 class CmuTrial:
@@ -60,10 +68,9 @@ class CmuTrial:
 
 
 def _fps_of(text: str) -> Optional[float]:
-    try:
-        return float(text)
-    except ValueError:
-        return None
+    """Parse the fps column: a number, possibly followed by where it came from."""
+    match = re.match(r'\s*(\d+(?:\.\d*)?)(?:\s|$)', text or '')
+    return float(match.group(1)) if match else None
 
 
 def load_index_rows(index_path) -> Dict[str, Dict[str, str]]:

@@ -80,9 +80,10 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'input_type': _text('skeleton', 'message type of input_topic: skeleton '
                         '(motionte_ros/Skeleton), kinect_markers (Azure Kinect MarkerArray) '
                         'or pose_array', choices=INPUT_TYPES),
-    'joint_mapping': _text('standard', 'tracker preset (standard, azure_kinect, zed_body_34, '
-                           'zed_body_38, mediapipe_33) or 24 comma-separated tracker joint '
-                           'names in standard-joint order (a+b averages, empty = missing)',
+    'joint_mapping': _text('standard', 'tracker preset (standard, azure_kinect, kinect_v2, '
+                           'zed_body_34, zed_body_38, mediapipe_33) or 24 comma-separated '
+                           'tracker joint names in standard-joint order (a+b averages, '
+                           'empty = missing)',
                            MAX_LIST_LENGTH, min_length=1),
     'pose_array_joint_order': _text('', 'joint names of the PoseArray poses, comma-separated, '
                                     'or a preset name; empty: the joint_mapping preset order',
@@ -132,8 +133,10 @@ PARAMETERS: Dict[str, ParameterSpec] = {
                                'buffer', low=0.01, high=10.0),
     'warmup': _text('pad', "before a full window: 'pad' with the first frame or 'wait'",
                     choices=('pad', 'wait')),
-    'extrapolate_root': ParameterSpec(False, 'move the root on at its last velocity in '
-                                      'forecasts'),
+    'root_motion': _text('learned', "where the forecast pelvis goes: 'learned' (the "
+                         "checkpoint's trajectory model; held if it has none), 'held' or "
+                         "'constant_velocity' (its velocity over the last 0.1 s)",
+                         choices=('learned', 'held', 'constant_velocity')),
     'input_qos': _text('sensor_data', 'input QoS: sensor_data (best effort), reliable or '
                        'best_effort', choices=QOS_CHOICES),
     'output_qos': _text('reliable', 'output QoS: reliable, best_effort or sensor_data',
@@ -163,8 +166,8 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         'parent frame, unit quaternion x y z w', low=-1.0, high=1.0, min_length=4,
         max_length=4),
     'transform_timeout_s': ParameterSpec(
-        0.05, "tf2: how long a lookup at a frame's stamp may wait; a frame without a "
-        'transform is dropped (no_transform)', low=0.0, high=1.0),
+        0.05, 'tf2: how long a frame may wait (held off the input callback) for its '
+        'transform at its stamp; then it is dropped (no_transform)', low=0.0, high=1.0),
     # Diagnostics (docs/predictor.md, Diagnostics).
     'diagnostics_window_s': ParameterSpec(
         10.0, 'the recent window that drop levels are computed from', low=1.0, high=600.0),
