@@ -45,6 +45,8 @@ from motionte_ros.models.classifier import RecentMeanPose
 from motionte_ros.models.uncertainty import calibrated_sigma, spread_calibration
 from motionte_ros.online import label_filter
 from motionte_ros.online import trackers
+from motionte_ros.online.blend import BlendConfig, blended, BlendOutput, ExpertBlend
+from motionte_ros.online.blend import simple_forecasts
 from motionte_ros.online.interval_adaptation import IntervalAdaptation, IntervalAdaptationConfig
 from motionte_ros.online.label_filter import LabelFilterConfig
 import numpy as np
@@ -102,6 +104,10 @@ class PredictorConfig:
     # Scale each body's sigma by its own past forecasts' errors (interval_adaptation.py).
     adapt_uncertainty: bool = True
     uncertainty_adaptation: IntervalAdaptationConfig = IntervalAdaptationConfig()
+    # Publish each body's blend of the model, zero and constant velocity, weighted per
+    # horizon by their own recent errors (blend.py); the weights are in BodyOutput.blend.
+    blend: bool = True
+    expert_blend: BlendConfig = BlendConfig()
     joint_mapping: Tuple[str, ...] = ('standard',)  # a tracker preset, or 24 explicit entries
     max_name_cache_bytes: int = 1 << 20   # joint-name tuples and their maps cached, in bytes
     max_joints: int = 256                 # frames with more joint names are dropped
@@ -166,6 +172,7 @@ class BodyOutput:
     padded: bool                    # the window was padded with the first frame (warm-up)
     action: Optional[label_filter.ActionLabel] = None  # the published label (classify)
     uncertainty_scale: Optional[np.ndarray] = None  # (K,) adapt_uncertainty's factor in it
+    blend: Optional[BlendOutput] = None  # the experts' weights (E, K) and forecasts (blend on)
 
 
 class _Body:
@@ -189,6 +196,8 @@ class _Body:
         self.labels: Optional[label_filter.LabelFilter] = None  # made by the first label
         self.history: Optional[FeatureHistory] = None  # the classifier's recent features
         self.intervals: Optional[IntervalAdaptation] = None  # made by the first sigma
+        self.blend: Optional[ExpertBlend] = None  # made by the first forecast (blend on)
+        self.unscored: deque = deque(maxlen=capacity)  # frames the blend has not scored yet
         self.recent: Optional[RecentMeanPose] = None   # the classifier's recent mean pose
 
     def reset(self, frame_id: str) -> None:
@@ -196,6 +205,8 @@ class _Body:
         self.labels = None
         self.history = None
         self.intervals = None
+        self.blend = None
+        self.unscored.clear()
         self.recent = None
         self.count = 0
         self.frames = 0
@@ -270,6 +281,8 @@ class Predictor:
         self._window_ns = int(np.floor(self._query_s[0] * NS_PER_S)) - 1  # < 0
         self._root_lag = int(np.clip(round(config.root_velocity_window_s * self.fps), 1,
                                      self.input_frames - 1))
+        self._period_s = 1.0 / self.fps
+        self._future_k = np.arange(1, self.output_frames + 1) / self.fps  # (K,) s ahead
         self._trajectory = (trajectory.of_checkpoint(checkpoint)
                             if config.root_motion == 'learned' else None)
         # The root motion used: 'learned' falls back to 'held' without a trajectory model.
@@ -438,6 +451,8 @@ class Predictor:
         body.push(stamp_ns, centred, mapped_valid, root, cfg.mean_pose_max_frames)
         if body.intervals is not None:  # scored in the input frame, as published
             body.intervals.observe(stamp_ns, centred + root, mapped_valid)
+        if body.blend is not None:  # scored after the next forecast (score_observations)
+            body.unscored.append((stamp_ns, centred + root, mapped_valid))
         self._track_recent_mean(body, stamp_ns, centred, mapped_valid)
         body.last_seen_ns = now_ns
         self.counts['accepted'] += 1
@@ -573,8 +588,15 @@ class Predictor:
         x = (centred - mean_m[:, None]) * valid[..., None]  # missing joints: zero
         return x, mean_m, window[..., _ROOT], padded, valid
 
-    def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None) -> List[BodyOutput]:
-        """Forecast every due body (new data, window ready), or only those of `body_ids`."""
+    def step(self, now_ns: int, body_ids: Optional[Sequence[str]] = None,
+             score: bool = True) -> List[BodyOutput]:
+        """
+        Forecast every due body (new data, window ready), or only those of `body_ids`.
+
+        With `score` the blend then scores the frames that arrived
+        (score_observations); a caller that publishes first passes False and
+        calls score_observations after publishing.
+        """
         if body_ids is None:
             candidates = list(self._bodies.items())
         else:
@@ -582,6 +604,8 @@ class Predictor:
                           if b in self._bodies]
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
+            if score:
+                self.score_observations([b for b, _ in candidates])
             return []
         bodies = [body for _, body in due]
         x, mean_m, roots_m, padded, valid = self._windows(bodies)
@@ -621,7 +645,8 @@ class Predictor:
         positions = relative + future_roots[:, :, None].astype(np.float32)
         if spread is not None and self._root_sigma_m is not None:
             spread = np.sqrt(spread ** 2 + self._root_sigma_m ** 2)  # the pelvis's own added
-        scales = self._adapt_uncertainty(bodies, positions, spread)
+        scales = self._adapt_uncertainty(bodies, positions, spread)  # the model's forecast
+        positions, blends = self._blend(bodies, positions, x, mean_m, roots_m, valid)
         features = {name: feats[name].numpy().astype(np.float32)
                     for name in self.config.feature_layers}
         outputs = []
@@ -633,10 +658,50 @@ class Predictor:
                 features={name: values[i] for name, values in features.items()},
                 action_probabilities=None if probs is None else probs[i].astype(np.float32),
                 observed_m=body.observed_m.copy(), padded=bool(padded[i]),
-                action=actions[i], uncertainty_scale=None if spread is None else scales[i]))
+                action=actions[i], uncertainty_scale=None if spread is None else scales[i],
+                blend=blends[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
+        if score:
+            self.score_observations([b for b, _ in candidates])
         return outputs
+
+    def score_observations(self, body_ids: Optional[Sequence[str]] = None) -> int:
+        """Score the frames that arrived against each body's kept forecasts (blend); count them."""
+        scored = 0
+        for body_id in self._bodies if body_ids is None else body_ids:
+            body = self._bodies.get(body_id)
+            while body is not None and body.unscored:
+                stamp_ns, pose_m, valid = body.unscored.popleft()
+                body.blend.observe(stamp_ns, pose_m, valid)
+                scored += 1
+        return scored
+
+    def _blend(self, bodies: Sequence[_Body], model_m: np.ndarray, x: np.ndarray,
+               mean_m: np.ndarray, roots_m: np.ndarray, valid: np.ndarray
+               ) -> Tuple[np.ndarray, List[Optional[BlendOutput]]]:
+        """
+        Return the published forecasts (B, K, 24, 3) and each body's BlendOutput (or None).
+
+        The model's forecasts model_m are blended with zero and constant
+        velocity of the windows x (B, T, 24, 3) (less mean_m, about roots_m),
+        by each body's weights; each body keeps the three to score them.
+        """
+        if not self.config.blend:
+            return model_m, [None] * len(bodies)
+        window_m = x + mean_m[:, None] + roots_m[:, :, None]
+        last_m, velocity_mps = simple_forecasts(window_m, valid, self._root_lag, self._period_s)
+        weights = []
+        for body, forecast_m, last, velocity in zip(bodies, model_m, last_m, velocity_mps):
+            if body.blend is None:
+                body.blend = ExpertBlend(self.config.expert_blend, self.output_frames,
+                                         self.frame_period_ns, _J)
+            weights.append(body.blend.weights())
+            body.blend.remember(body.last_stamp_ns, forecast_m, last, velocity)
+        weights = np.stack(weights)
+        outputs = [BlendOutput(w, m, last, v)
+                   for w, m, last, v in zip(weights, model_m, last_m, velocity_mps)]
+        return blended(model_m, last_m, velocity_mps, weights, self._future_k), outputs
 
     def _adapt_uncertainty(self, bodies: Sequence[_Body], positions_m: np.ndarray,
                            spread: Optional[np.ndarray]) -> List[np.ndarray]:

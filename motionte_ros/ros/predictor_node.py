@@ -47,6 +47,7 @@ from motionte_ros.metrics import horizon_frame
 from motionte_ros.models import checkpoint
 from motionte_ros.msg import ActionEstimate, MotionFeatures, MotionForecast, Skeleton
 from motionte_ros.online import diagnostics, trackers
+from motionte_ros.online.blend import BlendConfig
 from motionte_ros.online.frames import RigidTransform, StaticTransform, UpAxisMonitor
 from motionte_ros.online.predictor import (ACCEPTED, BodyOutput, Predictor, PredictorConfig,
                                            RESET_REASONS)
@@ -218,7 +219,9 @@ class PredictorNode(LifecycleNode):
             root_motion=p['root_motion'], feature_layers=layers,
             classify=p['classify'], smooth_labels=p['smooth_labels'],
             uncertainty_samples=p['uncertainty_samples'],
-            adapt_uncertainty=p['adapt_uncertainty'],
+            adapt_uncertainty=p['adapt_uncertainty'], blend=p['blend'],
+            expert_blend=BlendConfig(learning_rate=p['blend_learning_rate'],
+                                     memory_s=p['blend_memory_s']),
             joint_mapping=mapping_spec(p['joint_mapping'])))
         if self.predictor.root_motion != p['root_motion']:
             self.get_logger().warning(f'{path} has no trajectory model (motionte trajectory): '
@@ -469,11 +472,12 @@ class PredictorNode(LifecycleNode):
                       for frame in self._frames_of(queued)]
             touched = self._ingest_all(self._to_fixed_frame(frames))
             if touched and self._params['infer_on_input']:
-                outputs = self.predictor.step(self._now_ns(), touched)
+                outputs = self.predictor.step(self._now_ns(), touched, score=False)
                 self._publish_forecasts(outputs)
                 published.extend(outputs)
             msgs = self._take_queued(MAX_DRAIN - taken)
             taken += len(msgs)
+        self.predictor.score_observations()  # the blend's scoring, after publishing
         self._publish_side_outputs(published)
 
     def _frames_of(self, msg) -> tuple:
@@ -648,8 +652,9 @@ class PredictorNode(LifecycleNode):
                 self._publish_forecasts(outputs)
                 self._publish_side_outputs(outputs)
         if not self._params['infer_on_input']:
-            outputs = self.predictor.step(self._now_ns())
+            outputs = self.predictor.step(self._now_ns(), score=False)
             self._publish_forecasts(outputs)
+            self.predictor.score_observations()
             self._publish_side_outputs(outputs)
         # Markers are drawn here, off the input path (about 0.3 ms a body), only
         # while someone subscribes to them, and input that queues up meanwhile
@@ -692,7 +697,8 @@ class PredictorNode(LifecycleNode):
                 stamp_ns=out.stamp_ns, frame_id=out.frame_id, body_id=out.body_id,
                 model_name=self.predictor.model_name, joint_names=names,
                 frame_period_ns=out.frame_period_ns, positions_m=out.forecast_m,
-                uncertainty_m=out.uncertainty_m)))
+                uncertainty_m=out.uncertainty_m,
+                blend_weights=None if out.blend is None else out.blend.weights)))
             arrival = self._arrival_ns.get(out.body_id)
             if arrival is not None:
                 self._latency_ms.append((time.perf_counter_ns() - arrival) / 1e6)
@@ -718,12 +724,12 @@ class PredictorNode(LifecycleNode):
         k = [min(horizon_frame(h, self.predictor.fps), self.predictor.output_frames) - 1
              for h in sorted(self._params['marker_horizons_ms'])]
         previous = self._markers_of.get(out.body_id)
-        if previous is not None and (previous[0] != out.frame_id or previous[1] > 1 + len(k)):
+        if previous is not None and (previous[0] != out.frame_id or previous[1] > 2 + len(k)):
             self._delete_markers(out.body_id, out.stamp_ns)
-        self._markers_of[out.body_id] = (out.frame_id, 1 + len(k))
+        self._markers_of[out.body_id] = (out.frame_id, 2 + len(k))  # + the pelvis path
         self._markers_pub.publish(conv.body_markers(
             out.stamp_ns, out.frame_id, out.body_id, out.observed_m,
-            [out.forecast_m[i] for i in k]))
+            [out.forecast_m[i] for i in k], pelvis_path_m=out.forecast_m[:, 0]))
 
     def _delete_markers(self, body_id: str, stamp_ns: int):
         previous = self._markers_of.pop(body_id, None)
