@@ -300,12 +300,13 @@ def test_a_body_id_flood_does_not_starve_a_real_body(tmp_path, model_path):
         assert proc.poll() is None, log.read_text()
         assert flooded >= 1400, flooded
         _assert_served(streamer, attacked, (baseline, sent), after)
-        # The 3 free slots may take 3 flood ids; every real frame is accepted.
-        _assert_every_frame_accepted(graph, streamer, extra=3)
         assert spin_until(graph.executor, lambda: int(_diagnostics(graph).get(
             'drop/too_many_bodies', 0)) >= 0.95 * flooded, EVENT_TIMEOUT_S), _diagnostics(graph)
         values = _diagnostics(graph)
         assert int(values['bodies_evicted']) <= 4 + 10 * 4, values
+        # Every real frame is accepted; each flood id is sent once, so flood frames take only
+        # the 3 free slots and the slots that evictions of stale flood bodies free again.
+        _assert_every_frame_accepted(graph, streamer, extra=3 + int(values['bodies_evicted']))
         warned = [a.status[0] for a in graph.got[DiagnosticArray]
                   if 'max_bodies reached' in a.status[0].message]
         assert warned and all(s.level[0] == 1 for s in warned)  # WARN while flooded
