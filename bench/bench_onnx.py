@@ -23,7 +23,7 @@ real-shaped windows; start-up in fresh processes (import the runtime, load
 the model, first forward pass; wall and CPU time, resident memory); and the
 per-window latency of a batch of 1 and of 10, both backends interleaved in
 one process.  Needs `pip install onnxruntime onnx onnxscript` (not a
-requirement of the package: see docs/predictor.md for the decision).
+requirement of the package: see docs/studies/onnx.md for the decision).
 
     . .venv/env.sh && python bench/bench_onnx.py --json build/bench_onnx.json
 """

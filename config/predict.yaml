@@ -1,6 +1,6 @@
 # Parameters of the predictor node (motionte_ros/ros/predictor_node.py).
 #   ros2 run motionte_ros predictor_node --ros-args --params-file config/predict.yaml
-# Every parameter is described in the node (ros2 param describe) and in docs/predictor.md.
+# Every parameter is described in the node (ros2 param describe) and in docs/node.md and docs/node_input.md.
 /**/motion_predictor:             # in any namespace (the launch file's namespace argument)
   ros__parameters:
     model_path: ''                # '' = the shipped model (share/motionte_ros/models/*.pt)
@@ -33,14 +33,14 @@
     qos_depth: 100                # queue depth of input and outputs (no silent loss on a slow tick)
     num_threads: 1                # torch CPU threads
     release_gpu_libraries: true   # page out the CUDA build's GPU libraries (~300 MB RSS)
-    # Frames (docs/predictor.md, Frames): '' = the input frame as it is.
+    # Frames (docs/node_input.md, Frames): '' = the input frame as it is.
     fixed_frame: ''               # Z-up frame the model sees and outputs are in (world, odom)
     static_transform_child: ''    # a fixed camera's frame_id: static source; '' = tf2
     static_transform_parent: ''   # '' = fixed_frame
     static_transform_translation_m: [0.0, 0.0, 0.0]     # the camera's origin in the parent
     static_transform_rotation_xyzw: [0.0, 0.0, 0.0, 1.0]  # its orientation in the parent
     transform_timeout_s: 0.05     # tf2: longest wait for a transform at a frame's stamp
-    # Diagnostics (docs/predictor.md, Diagnostics).
+    # Diagnostics (docs/node.md, Diagnostics).
     diagnostics_window_s: 10.0    # levels from this recent window, not from totals
     input_rate_min_hz: 10.0       # acceptable input rate per body (set: your tracker's)
     input_rate_max_hz: 250.0

@@ -16,7 +16,7 @@
 """
 The bench scripts run, shortened, and write their JSON.
 
-The node benchmarks that docs/predictor.md shows; and every script that reads
+The node benchmarks that docs/node.md shows; and every script that reads
 data, with `--data` and `--test-subjects` as `motionte evaluate` takes them
 (data.dataset.add_data_arguments), on a small data root written here.
 """

@@ -54,7 +54,7 @@ NS_PER_S = 1_000_000_000
 class BlendConfig:
     """How each body's experts are scored and weighted (see the module docstring)."""
 
-    # Chosen on the validation split with bench/bench_blend.py (docs/predictor.md).
+    # Chosen on the validation split with bench/bench_blend.py (docs/studies/blend.md).
     learning_rate: float = 4.0        # eta on the recent loss (error / experts' mean error)
     memory_s: float = 0.5             # time constant of each expert's recent loss
     sample_interval_s: float = 0.1    # a forecast is kept for scoring at most this often

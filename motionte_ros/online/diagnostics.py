@@ -21,7 +21,7 @@ problem clears once it is over.  `FrequencyStatus` and `TimeStampStatus`
 have the semantics of diagnostic_updater's tasks of those names (that
 package is not installable here); `PredictorHealth` combines them with the
 windowed drop counts, staleness, the up-axis check and the input topic's
-publishers.  See docs/predictor.md, "Diagnostics".
+publishers.  See docs/node.md, "Diagnostics".
 """
 
 from collections import deque

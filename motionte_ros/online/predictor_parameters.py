@@ -126,7 +126,7 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         0.5, "blend: time constant of each expert's recent error, s", low=0.05, high=60.0),
     'max_bodies': ParameterSpec(
         10, 'bodies tracked at once; beyond it a new body replaces one not yet established '
-        'or idle (docs/predictor.md, Limits)', low=1, high=100),
+        'or idle (docs/node_input.md, Limits)', low=1, high=100),
     'stale_timeout_s': ParameterSpec(1.0, 'a body without data for this long is forgotten',
                                      low=0.05, high=60.0),
     'max_gap_s': ParameterSpec(0.5, 'a longer gap between two frames of a body resets its '
@@ -149,7 +149,7 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'release_gpu_libraries': ParameterSpec(
         True, 'page out the CUDA libraries of a CUDA build of torch, which this CPU node '
         'never runs (~300 MB of resident memory)'),
-    # Frames (docs/predictor.md, Frames).
+    # Frames (docs/node_input.md, Frames).
     'fixed_frame': _text('', 'gravity-aligned, Z-up frame the model sees: every input frame '
                          'is transformed into it at its stamp and all outputs are published '
                          'in it; empty: the input frame as it is'),
@@ -168,7 +168,7 @@ PARAMETERS: Dict[str, ParameterSpec] = {
     'transform_timeout_s': ParameterSpec(
         0.05, 'tf2: how long a frame may wait (held off the input callback) for its '
         'transform at its stamp; then it is dropped (no_transform)', low=0.0, high=1.0),
-    # Diagnostics (docs/predictor.md, Diagnostics).
+    # Diagnostics (docs/node.md, Diagnostics).
     'diagnostics_window_s': ParameterSpec(
         10.0, 'the recent window that drop levels are computed from', low=1.0, high=600.0),
     'input_rate_min_hz': ParameterSpec(

@@ -20,7 +20,7 @@ parameters and timers to it.  A body's forecast is computed right in the
 input callback when the body is due (lowest input-to-forecast latency); a
 timer at predict_rate_hz forgets stale bodies, and with infer_on_input off it
 runs the inference for every body with new data, batched.  Parameters:
-config/predict.yaml; see docs/predictor.md.
+config/predict.yaml; see docs/node.md.
 
 A managed (lifecycle) node: configure validates the parameters and loads the
 model, activate subscribes and starts inference, deactivate unsubscribes (no
@@ -818,7 +818,7 @@ def main(args=None) -> int:
     """Run the predictor node until SIGINT, SIGTERM or its shutdown transition (exit 0)."""
     return run_node(PredictorNode, 'motion_predictor',
                     (checkpoint.CheckpointError, ValueError, ParameterException), args,
-                    executor_name='events')  # lower latency: docs/predictor.md, Executor
+                    executor_name='events')  # lower latency: docs/node.md, Executor
 
 
 if __name__ == '__main__':

@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 
-EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/predictor.md
+EXECUTOR_ENV = 'MOTIONTE_EXECUTOR'  # single (default) or events: see docs/node.md
 EXECUTORS = ('single', 'events')
 SPIN_SLICE_S = 0.1  # the longest a stop request waits for the spin loop to see it
 
@@ -52,7 +52,7 @@ def make_executor(context=None, default: str = 'single') -> Executor:
 
     `events` is rclpy.experimental.EventsExecutor, the predictor's default
     (lower latency, measured: bench/bench_latency.py --executors single,events,
-    docs/predictor.md); `single` is rclpy's SingleThreadedExecutor.
+    docs/node.md); `single` is rclpy's SingleThreadedExecutor.
     """
     choice = os.environ.get(EXECUTOR_ENV, '') or default
     if choice == 'single':
