@@ -304,9 +304,11 @@ def test_a_body_id_flood_does_not_starve_a_real_body(tmp_path, model_path):
             'drop/too_many_bodies', 0)) >= 0.95 * flooded, EVENT_TIMEOUT_S), _diagnostics(graph)
         values = _diagnostics(graph)
         assert int(values['bodies_evicted']) <= 4 + 10 * 4, values
-        # Every real frame is accepted; each flood id is sent once, so flood frames take only
-        # the 3 free slots and the slots that evictions of stale flood bodies free again.
-        _assert_every_frame_accepted(graph, streamer, extra=3 + int(values['bodies_evicted']))
+        # Every real frame is accepted.  Each flood id is sent once, so flood frames take only
+        # the 3 free slots and those freed again when a flood body is evicted or forgotten
+        # after stale_timeout_s (1 s: about 3 slots a second over the 3 s of flood).
+        freed = int(values['bodies_evicted']) + int(values['bodies_stale'])
+        _assert_every_frame_accepted(graph, streamer, extra=3 + freed)
         warned = [a.status[0] for a in graph.got[DiagnosticArray]
                   if 'max_bodies reached' in a.status[0].message]
         assert warned and all(s.level[0] == 1 for s in warned)  # WARN while flooded
