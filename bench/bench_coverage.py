@@ -165,9 +165,12 @@ def run(ckpt, split: str, samples: int, stride_frames: int, gains: Sequence[floa
     multipliers = {p: np.asarray(k, dtype=np.float64) for p, k in stored.items()}
     recordings, fps = load(split, data)
     default = IntervalAdaptationConfig()
+    # The intervals describe the model's forecast (the adaptation scores it, not the blend's
+    # mix; docs/predictor.md, The blend), so the bench scores them about the model's forecast.
     config = PredictorConfig(uncertainty_samples=samples, adapt_uncertainty=False,
                              forecast_interval_s=stride_frames / fps,
-                             root_motion='held' if frame == 'root_relative' else 'learned')
+                             root_motion='held' if frame == 'root_relative' else 'learned',
+                             blend=False)
     frames_max = int(round(max_seconds * fps)) if max_seconds > 0 else None
     coords = 3 * len(scored_joints(frame))
     variants = [('static', f, None) for f in sigma_factors] + [
