@@ -233,8 +233,11 @@ KINECT_CSV = REPO / 'test' / 'fixtures' / 'kinect_v2' / 'laban' / \
 
 def test_a_kinect_csv_replays_into_the_predictor_with_its_gaps_and_confidences(
         tmp_path, tiny_checkpoint):
+    # Reliable input: the replay exits once its last frames are acknowledged, so a loaded
+    # host loses none of them (best effort may drop the last one, which the test reads).
     with ros_context() as context, node_process(_node_args(
-            'predictor_node', ('model_path', tiny_checkpoint), ('input_topic', 'skeletons')),
+            'predictor_node', ('model_path', tiny_checkpoint), ('input_topic', 'skeletons'),
+            ('input_qos', 'reliable')),
             tmp_path / 'predictor.log') as predictor, node_process(_node_args(
             'replay_node', ('files', f'[{KINECT_CSV}]'), ('wait_for_subscribers', 2),
             ('loop', 'false')), tmp_path / 'replay.log') as replay:

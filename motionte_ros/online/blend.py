@@ -44,10 +44,10 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Tuple
 
+from motionte_ros.online.interval_adaptation import due_slot, NS_PER_S
 import numpy as np
 
 EXPERTS: Tuple[str, ...] = ('model', 'zero_velocity', 'constant_velocity')
-NS_PER_S = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -174,10 +174,10 @@ class ExpertBlend:
 
         Frame k of it is the pose at stamp_ns + (k + 1) frame periods.
         """
-        interval_ns = self.config.sample_interval_s * NS_PER_S
-        if self._last_kept_ns is not None and stamp_ns - self._last_kept_ns < 0.75 * interval_ns:
+        slot = due_slot(self.stamps_ns, self.used, self._last_kept_ns, stamp_ns,
+                        self.config.sample_interval_s)
+        if slot is None:
             return False
-        slot = int(np.argmin(np.where(self.used, self.stamps_ns, np.iinfo(np.int64).min)))
         self.stamps_ns[slot] = stamp_ns
         self.model_m[slot] = model_m
         self.last_m[slot] = last_m

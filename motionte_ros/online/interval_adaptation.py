@@ -42,6 +42,19 @@ GAUSSIAN_1SD = math.erf(1 / math.sqrt(2))  # 0.6827: the level of +-1 published 
 NS_PER_S = 1_000_000_000
 
 
+def due_slot(stamps_ns: np.ndarray, used: np.ndarray, last_kept_ns: Optional[int],
+             stamp_ns: int, interval_s: float) -> Optional[int]:
+    """
+    Return the slot to keep a forecast stamped `stamp_ns` in, or None if one was kept too lately.
+
+    A forecast is kept at most every `interval_s` (with a quarter of slack
+    for jittered stamps), in a free slot, else in the oldest one's.
+    """
+    if last_kept_ns is not None and stamp_ns - last_kept_ns < 0.75 * interval_s * NS_PER_S:
+        return None
+    return int(np.argmin(np.where(used, stamps_ns, np.iinfo(np.int64).min)))
+
+
 @dataclass(frozen=True)
 class IntervalAdaptationConfig:
     """How fast and how far each body's sigma scale follows its forecasts' errors."""
@@ -103,10 +116,10 @@ class IntervalAdaptation:
 
         Frame k of it is the pose at stamp_ns + (k + 1) frame periods.
         """
-        interval_ns = self.config.sample_interval_s * NS_PER_S
-        if self._last_kept_ns is not None and stamp_ns - self._last_kept_ns < 0.75 * interval_ns:
+        slot = due_slot(self.stamps_ns, self.used, self._last_kept_ns, stamp_ns,
+                        self.config.sample_interval_s)
+        if slot is None:
             return False
-        slot = int(np.argmin(np.where(self.used, self.stamps_ns, np.iinfo(np.int64).min)))
         self.stamps_ns[slot] = stamp_ns
         self.forecasts_m[slot] = forecast_m
         self.sigmas_m[slot] = np.maximum(sigma_m, 1e-9)

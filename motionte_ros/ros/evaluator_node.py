@@ -35,9 +35,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from motionte_ros.msg import ActionEstimate, ForecastError, MotionForecast, Skeleton
 from motionte_ros.online.live_eval import LiveEvalConfig, LiveEvaluator
 from motionte_ros.ros import conversions
-from motionte_ros.ros.spin import run_node
+from motionte_ros.ros.spin import declare_read_only, run_node
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 
@@ -63,10 +62,8 @@ class EvaluatorNode(Node):
     def __init__(self):
         """Read the parameters and wire the subscriptions, publishers and timer."""
         super().__init__('motionte_evaluator')
-        for name, default, description in PARAMETERS:
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=True))
-        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        p = {name: self.get_parameter(name).value
+             for name in declare_read_only(self, PARAMETERS)}
         if not p['publish_period_s'] > 0:
             raise ValueError(f'publish_period_s must be > 0, got {p["publish_period_s"]}')
         self.evaluator = LiveEvaluator(LiveEvalConfig(

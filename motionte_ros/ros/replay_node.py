@@ -30,11 +30,11 @@ from motionte_ros import paths
 from motionte_ros.data.readers import describe_rate, read_user_recording, RecordingOptions
 from motionte_ros.msg import Skeleton
 from motionte_ros.ros import conversions
-from motionte_ros.ros.spin import request_stop, run_node
+from motionte_ros.ros.spin import declare_read_only, request_stop, run_node
 from motionte_ros.tools import bag
 from motionte_ros.tools.replay import ReplaySchedule, ReplaySettings, ReplaySource
 from motionte_ros.tools.replay import source_from_recording, sources_from_samples
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -46,6 +46,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 SKELETON_QOS = QoSProfile(depth=50, reliability=QoSReliabilityPolicy.RELIABLE,
                           durability=QoSDurabilityPolicy.VOLATILE)
 EXIT_DELAY_S = 0.5  # exit_when_done: between the last frame and the exit
+ACK_TIMEOUT_S = 10.0  # exit_when_done: the longest wait for subscribers to acknowledge
 
 PARAMETERS = (
     # name, default (or type when no default), description
@@ -85,9 +86,7 @@ class ReplayNode(Node):
     def __init__(self):
         """Read the parameters, load every source and start the timer."""
         super().__init__('motionte_replay')
-        for name, default, description in PARAMETERS:
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=True))
+        declare_read_only(self, PARAMETERS)
         p = {name: self._value(name) for name, _, _ in PARAMETERS}
         self.settings = ReplaySettings(
             rate_scale=p['rate_scale'], loop=p['loop'], start_offset_s=p['start_offset_s'],
@@ -153,7 +152,17 @@ class ReplayNode(Node):
             self.get_logger().info(f'finished: {self.frame_count} frames published' + (
                 '; exiting (exit_when_done)' if self.exit_when_done else ''))
             if self.exit_when_done:  # after a moment, for the last frames to be delivered
-                self.create_timer(EXIT_DELAY_S, request_stop)  # run_node ends: exit 0
+                self._exit_timer = self.create_timer(EXIT_DELAY_S, self._exit_when_delivered)
+
+    def _exit_when_delivered(self):
+        """End run_node (exit 0) once every reliable subscriber has the last frames."""
+        self._exit_timer.cancel()
+        # A writer that exits takes its unacknowledged samples with it: a loaded
+        # subscriber would lose the last frames of the replay.
+        if not self.publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+            self.get_logger().warn(f'the last frames were not acknowledged within '
+                                   f'{ACK_TIMEOUT_S:g} s; exiting anyway')
+        request_stop()
 
 
 def _resolve(path: str) -> Path:

@@ -13,14 +13,19 @@
 # limitations under the License.
 
 
-"""The one `main` of every node: spin until SIGINT or SIGTERM, report start-up errors."""
+"""
+What every node shares: its read-only parameters and the one `main`.
+
+`main` spins until SIGINT or SIGTERM and reports start-up errors.
+"""
 
 import os
 import signal
 import sys
 import threading
-from typing import Callable, Optional, Tuple, Type
+from typing import Any, Callable, Optional, Sequence, Tuple, Type
 
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -32,6 +37,14 @@ EXECUTORS = ('single', 'events')
 SPIN_SLICE_S = 0.1  # the longest a stop request waits for the spin loop to see it
 
 _stop_requested = threading.Event()
+
+
+def declare_read_only(node: Node, parameters: Sequence[Tuple[str, Any, str]]) -> Tuple[str, ...]:
+    """Declare (name, default, description) parameters read-only on `node`; return the names."""
+    for name, default, description in parameters:
+        node.declare_parameter(name, default, ParameterDescriptor(
+            description=description, read_only=True))
+    return tuple(name for name, _, _ in parameters)
 
 
 def request_stop(*_):

@@ -29,8 +29,7 @@ import sys
 from motionte_ros.msg import MotionForecast, ZoneStatus
 from motionte_ros.online.zone import read_forecast, ZoneConfig
 from motionte_ros.ros import conversions
-from motionte_ros.ros.spin import run_node
-from rcl_interfaces.msg import ParameterDescriptor
+from motionte_ros.ros.spin import declare_read_only, run_node
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
@@ -58,10 +57,8 @@ class ZoneNode(Node):
     def __init__(self):
         """Read the parameters (the zone is checked: ValueError) and wire the topics."""
         super().__init__('motionte_zone')
-        for name, default, description in PARAMETERS:
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=description, read_only=True))
-        p = {name: self.get_parameter(name).value for name, _, _ in PARAMETERS}
+        p = {name: self.get_parameter(name).value
+             for name in declare_read_only(self, PARAMETERS)}
         self.zone = ZoneConfig(shape=p['zone_shape'], center_m=tuple(p['zone_center_m']),
                                size_m=tuple(p['zone_size_m']), radius_m=p['zone_radius_m'],
                                margin_m=p['margin_m'], confidence=p['confidence'])
