@@ -269,10 +269,17 @@ def test_diagnostics_levels_follow_the_recent_window_staleness_and_the_graph(
         second_s = time.monotonic()
         stream(120, 420)
         end_s = time.monotonic()
-        ok = graph.wait_status('motion_predictor', 'predictor', lambda s: _level(s) == 0 and int(
-            _values(s)['frames_accepted']) == len(published_s) - 4, 60.0)  # none lost
-        assert int(_values(ok)['drop/root_missing']) == 4  # the total is still reported
-        assert _values(ok)['frames_dropped_recent'] == '0'
+        # None lost: the count reaches every frame published less the 4 occluded ones (the
+        # newest status may be STALE by then: the stream has ended).
+        last = graph.wait_status('motion_predictor', 'predictor', lambda s: int(
+            _values(s)['frames_accepted']) == len(published_s) - 4, 60.0)
+        assert int(_values(last)['drop/root_missing']) == 4  # the total is still reported
+        # OK while the walk streamed on, once the 2 s window had passed the drops (statuses
+        # are periodic: which ones fall in the stream depends on the host, not their level).
+        ok = [s for t, s in graph.received('motion_predictor', 'predictor')
+              if second_s + 2.5 < t <= end_s + 0.5]
+        assert ok and any(_level(s) == 0 for s in ok), [(s.level, s.message) for s in ok]
+        assert all(_values(s)['frames_dropped_recent'] == '0' for s in ok if _level(s) == 0)
         # The input rate of a status whose 5 s window lies in the second stream, against
         # what this test published in the 5 s before that status arrived.
         rates = [(t, s) for t, s in graph.received('motion_predictor', 'input rate')
