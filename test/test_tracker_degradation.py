@@ -18,7 +18,9 @@ import json
 from pathlib import Path
 
 from motionte_ros.body import skeleton
-from motionte_ros.data.tracker_degradation import degrade, DISTAL_JOINTS, TrackerDegradation
+from motionte_ros.data import preprocess
+from motionte_ros.data.tracker_degradation import degrade, degrade_windows, DISTAL_JOINTS
+from motionte_ros.data.tracker_degradation import scale_bones, TrackerDegradation
 from motionte_ros.training import evaluate
 import numpy as np
 import pytest
@@ -77,6 +79,94 @@ def test_jitter_losses_and_tilt_are_the_measured_tracker_ones():
     assert 0.015 < stale.mean() < 0.035
     distal = [skeleton.JOINT_INDEX[j] for j in DISTAL_JOINTS]
     assert len(distal) == 8
+
+
+OFF = TrackerDegradation(rate_hz=0.0, bone_std_low_m=0.0, bone_std_high_m=0.0,
+                         lost_fraction=0.0, tilt_max_deg=0.0)
+
+
+def _normalized_windows(num_windows=6, input_frames=10, output_frames=20, seed=0):
+    """Return (inputs, targets) of normalised windows of a waving, walking body."""
+    rng = np.random.default_rng(seed)
+    clean = _walk(400)
+    wave = 0.2 * np.sin(np.arange(400) / 60.0 * 2 * np.pi * 1.3)
+    clean[:, skeleton.JOINT_INDEX['left_wrist'], 2] += wave
+    normalized = preprocess.normalize(clean)[0]
+    starts = rng.integers(0, 400 - input_frames - output_frames, num_windows)
+    x = np.stack([normalized[s:s + input_frames] for s in starts])
+    y = np.stack([normalized[s + input_frames:s + input_frames + output_frames]
+                  for s in starts])
+    return x.astype(np.float32), y.astype(np.float32), clean
+
+
+def test_window_degradation_off_is_the_identity_and_30_hz_keeps_a_straight_line():
+    x, y, _ = _normalized_windows()
+    rng = np.random.default_rng(0)
+    xd, yd = degrade_windows(x, y, 60.0, OFF, rng)
+    np.testing.assert_allclose(xd, x, atol=1e-6)
+    np.testing.assert_allclose(yd, y, atol=1e-6)
+    # At 30 Hz every other input frame is interpolated between tracker samples (and frame
+    # 0 from the sample before the window): exact on a straight line.
+    line = (np.arange(10, dtype=np.float32)[None, :, None, None] * 0.01
+            * np.ones((3, 10, 24, 3), np.float32))
+    at_30_hz = TrackerDegradation(bone_std_low_m=0.0, bone_std_high_m=0.0,
+                                  lost_fraction=0.0, tilt_max_deg=0.0)
+    np.testing.assert_allclose(degrade_windows(line, y[:3], 60.0, at_30_hz, rng)[0], line,
+                               atol=1e-6)
+    # ... and not on the wave: the odd frames are the tracker's interpolation.
+    assert not np.allclose(degrade_windows(x, y, 60.0, at_30_hz, rng)[0], x, atol=1e-5)
+
+
+def test_window_tilt_and_bone_scaling_commute_with_the_normalisation():
+    # Scaling the bones of a trial, then normalising it, gives the scaled normalised poses.
+    _, _, clean = _normalized_windows()
+    rng = np.random.default_rng(1)
+    scales = rng.uniform(0.85, 1.15, (1, skeleton.NUM_JOINTS))
+    rooted = (clean - clean[:, :1])[None]
+    expected = preprocess.normalize(scale_bones(rooted, scales)[0])[0]
+    np.testing.assert_allclose(scale_bones(preprocess.normalize(clean)[0][None], scales)[0],
+                               expected, atol=1e-9)
+    lengths = skeleton.bone_lengths_of(scale_bones(rooted, scales)[0])
+    np.testing.assert_allclose(lengths[:, 1:] / skeleton.bone_lengths_of(clean)[:, 1:],
+                               np.broadcast_to(scales[:, 1:], lengths[:, 1:].shape), rtol=1e-6)
+    # The tilt turns inputs and targets alike; the pelvis stays at the origin.
+    x, y, _ = _normalized_windows()
+    tilted = TrackerDegradation(rate_hz=0.0, bone_std_low_m=0.0, bone_std_high_m=0.0,
+                                lost_fraction=0.0, tilt_max_deg=15.0)
+    xd, yd = degrade_windows(x, y, 60.0, tilted, np.random.default_rng(2))
+    np.testing.assert_allclose(np.linalg.norm(xd, axis=-1), np.linalg.norm(x, axis=-1),
+                               atol=1e-5)
+    angles = []
+    for a, b in ((x, xd), (y, yd)):
+        u, v = a[:, 0, skeleton.JOINT_INDEX['head']], b[:, 0, skeleton.JOINT_INDEX['head']]
+        angles.append(np.degrees(np.arccos(np.clip(np.sum(u * v, -1) / np.linalg.norm(u, axis=-1)
+                                                   / np.linalg.norm(v, axis=-1), -1, 1))))
+    assert np.all(angles[0] <= 15.0 + 1e-3) and angles[0].max() > 3.0
+    np.testing.assert_allclose(angles[0], angles[1], atol=0.05)
+
+
+def test_window_jitter_and_losses_are_the_tracker_sets_on_the_input_only():
+    x, y, _ = _normalized_windows(num_windows=400)
+    config = TrackerDegradation(rate_hz=0.0, tilt_max_deg=0.0, lost_fraction=0.0)
+    xd, yd = degrade_windows(x, y, 60.0, config, np.random.default_rng(3))
+    np.testing.assert_allclose(yd, y, atol=1e-6)          # the clean future
+    np.testing.assert_array_equal(xd[:, :, 0], 0.0)      # root-relative
+    noise = xd - x
+    # The pelvis's noise moves every joint: a joint's noise is its own minus the pelvis's,
+    # per axis sigma * sqrt(2) on average over windows, sigma = std / sqrt(2) drawn in
+    # [2, 16] mm; distal joints 4 x their own.
+    trunk = noise[:, :, skeleton.JOINT_INDEX['spine1']].std() * 1000
+    hand = noise[:, :, skeleton.JOINT_INDEX['left_hand']].std() * 1000
+    sigma = np.sqrt(np.mean(np.linspace(2, 16, 1000) ** 2) / 2)
+    assert trunk == pytest.approx(sigma * np.sqrt(2), rel=0.15)
+    assert hand == pytest.approx(sigma * np.sqrt(17), rel=0.15)
+    # Lost joints: half of them keep the previous value (stale).
+    lossy = TrackerDegradation(rate_hz=0.0, tilt_max_deg=0.0, lost_fraction=0.4)
+    xl, _ = degrade_windows(x, y, 60.0, lossy, np.random.default_rng(4))
+    stale = np.all(np.abs(np.diff(xl[:, :, 1:], axis=1)) < 1e-9, axis=-1)
+    assert 0.15 < stale.mean() < 0.25
+    with pytest.raises(ValueError, match='at least 2 input frames'):
+        degrade_windows(x[:, :1], y, 60.0, config, np.random.default_rng(0))
 
 
 def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path):

@@ -80,7 +80,8 @@ def test_a_run_with_every_forecast_lever_is_reproducible(tmp_path):
             'val_subjects': ['35'], 'test_subjects': [], 'short_trials': 'keep'}
     levers = {'synthetic_windows': 0, 'data': data, 'batch_size': 8, 'epochs': 2,
               'augment_speed_min': 0.33, 'augment_speed_max': 1.5,
-              'loss_horizon_power': 0.5, 'augment_yaw': True, 'classifier_epochs': 0}
+              'loss_horizon_power': 0.5, 'augment_yaw': True, 'classifier_epochs': 0,
+              'augment_tracker_fraction': 0.5, 'augment_bone_scale': 0.1}
     model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
              'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
              'residual_gate': True, 'velocity_residual': True, 'fallback_gate': True,
@@ -92,6 +93,16 @@ def test_a_run_with_every_forecast_lever_is_reproducible(tmp_path):
         assert torch.equal(value, runs[1].final_state[key]), key
     with pytest.raises(ValueError, match='need recorded windows'):
         train.run(_config(tmp_path / 'c', augment_speed_min=0.5), progress=False)
+    # The tracker augmentation is one of the levers: off, the same run trains differently.
+    clean = train.run(_config(tmp_path / 'd', model_config=model, **{
+        **levers, 'augment_tracker_fraction': 0.0}), progress=False)
+    assert clean.history[0]['loss'] != runs[0].history[0]['loss']
+    for bad, match in (({'augment_tracker_fraction': 1.5}, 'augment_tracker_fraction'),
+                       ({'augment_bone_scale': 1.0}, 'augment_bone_scale'),
+                       ({'augment_tracker_fraction': 0.5, 'augment_tracker': {'rate_hz': -1}},
+                        'invalid tracker degradation')):
+        with pytest.raises(ValueError, match=match):
+            train.run(_config(tmp_path / 'e', **bad), progress=False)
 
 
 def test_input_dropout_rises_linearly():

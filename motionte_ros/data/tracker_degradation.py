@@ -37,11 +37,24 @@ recording, in this order:
    previous value for it: a stale joint) or inferred (`inferred_scale`
    times its jitter), one or the other with equal odds.
 
-A frozen config, so training augmentation can reuse it.
+`degrade_windows` is the same model applied to a batch of normalised
+training windows (data/windows.py: root removed per frame, the trial's mean
+pose subtracted), the training augmentation `motionte train` uses: every
+step is linear in the positions or acts per joint, so it commutes with that
+normalisation (a tilt R of a trial turns its mean pose by R too; bone
+scaling is linear in the bone vectors, so the scaled trial's mean pose is
+the scaled mean pose).  Per window: the tilt and bone-length scales are
+drawn; the input frames are sampled at `rate_hz` back from the last frame
+(the Predictor's window ends at the newest tracker frame), jittered,
+dropped or inferred, and interpolated back; the targets get the tilt and
+the scales only (the clean future the model should forecast).  The jitter
+is the joint's own minus the pelvis's (root-relative coordinates, where the
+tracker's pelvis noise moves every joint); a dropped joint keeps its
+previous root-relative value.
 """
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 from motionte_ros.body import skeleton
 from motionte_ros.data import preprocess
@@ -111,3 +124,76 @@ def degrade(positions_m: np.ndarray, fps: float, config: TrackerDegradation, see
     keep = times_s <= tracker_times_s[-1] + 1e-9
     observed = preprocess.interpolate_at(tracker_times_s, observed, times_s[keep])
     return observed, truth[keep]
+
+
+def scale_bones(windows: np.ndarray, scales: np.ndarray) -> np.ndarray:
+    """
+    Return root-relative poses (b, T, 24, 3) with each bone vector times `scales` (b, 24).
+
+    Linear in the positions (a bone's vector to its parent is scaled and the
+    chain summed again from the root), so it applies to normalised windows.
+    """
+    bones = windows - np.where(np.arange(skeleton.NUM_JOINTS)[:, None] > 0,
+                               windows[:, :, np.maximum(skeleton.PARENTS, 0)], 0.0)
+    bones = bones * scales[:, None, :, None]
+    out = np.empty_like(windows)
+    out[:, :, 0] = bones[:, :, 0]
+    for j in range(1, skeleton.NUM_JOINTS):  # parents precede children
+        out[:, :, j] = out[:, :, skeleton.PARENTS[j]] + bones[:, :, j]
+    return out
+
+
+def degrade_windows(inputs: np.ndarray, targets: np.ndarray, fps: float,
+                    config: TrackerDegradation, rng: np.random.Generator,
+                    bone_scale: float = 0.0, scales: Optional[np.ndarray] = None
+                    ) -> Tuple[np.ndarray, np.ndarray]:
+    """
+    Degrade normalised windows like a tracker: (inputs, targets), shapes kept, float32.
+
+    inputs (b, T_in, 24, 3) and targets (b, T_out, 24, 3) at `fps`; each
+    window's bones are scaled by factors drawn in [1 - bone_scale, 1 +
+    bone_scale] (or the given `scales` (b, 24)).  See the module docstring.
+    """
+    x = np.asarray(inputs, dtype=np.float64)
+    y = np.asarray(targets, dtype=np.float64)
+    b, t_in = x.shape[:2]
+    axes = rng.uniform(0.0, 2 * np.pi, b)
+    tilts = np.deg2rad(rng.uniform(0.0, config.tilt_max_deg, b))
+    rot = np.stack([tilt_matrix(a, t) for a, t in zip(axes, tilts)])      # (b, 3, 3)
+    x = np.einsum('btjk,blk->btjl', x, rot)
+    y = np.einsum('btjk,blk->btjl', y, rot)
+    if scales is None and bone_scale > 0:
+        scales = rng.uniform(1.0 - bone_scale, 1.0 + bone_scale, (b, skeleton.NUM_JOINTS))
+    if scales is not None:
+        x, y = scale_bones(x, scales), scale_bones(y, scales)
+    # Tracker samples back from the last frame, one before frame 0 (extrapolated from
+    # frames 0 and 1, as the motion went on before the window).
+    if t_in < 2:
+        raise ValueError(f'degrade_windows needs at least 2 input frames, got {t_in}')
+    step = fps / config.rate_hz if config.rate_hz > 0 else 1.0
+    count = int(np.floor((t_in - 1) / step + 1e-9)) + 2
+    sample_frames = (t_in - 1) - step * np.arange(count)[::-1]              # (K,) increasing
+    left = np.clip(np.floor(sample_frames).astype(int), 0, t_in - 2)
+    w = (sample_frames - left)[None, :, None, None]                         # < 0 before 0
+    right = left + 1
+    tracked = x[:, left] * (1.0 - w) + x[:, right] * w                    # (b, K, 24, 3)
+    sigma_m = rng.uniform(config.bone_std_low_m, config.bone_std_high_m, b) / np.sqrt(2.0)
+    distal = np.zeros(skeleton.NUM_JOINTS, dtype=bool)
+    distal[[skeleton.JOINT_INDEX[j] for j in DISTAL_JOINTS]] = True
+    joint_sigma = sigma_m[:, None] * np.where(distal, config.distal_scale, 1.0)  # (b, 24)
+    lost = rng.random(tracked.shape[:3]) < config.lost_fraction            # (b, K, 24)
+    dropped = lost & (rng.random(tracked.shape[:3]) < 0.5)
+    inferred = lost & ~dropped
+    scale = np.where(inferred, config.inferred_scale, 1.0) * joint_sigma[:, None, :]
+    noise = rng.normal(size=tracked.shape) * scale[..., None]
+    observed = tracked + noise - noise[:, :, :1]  # root-relative: the pelvis noise moves all
+    for k in range(1, count):
+        observed[:, k][dropped[:, k]] = observed[:, k - 1][dropped[:, k]]
+    # Back at the frames: each between its two neighbouring samples.
+    frames = np.arange(t_in, dtype=np.float64)
+    after = np.clip(np.searchsorted(sample_frames, frames - 1e-9), 1, count - 1)
+    before = after - 1
+    u = ((frames - sample_frames[before]) / (sample_frames[after] - sample_frames[before])
+         )[None, :, None, None]
+    x = observed[:, before] * (1.0 - u) + observed[:, after] * u
+    return x.astype(np.float32), y.astype(np.float32)

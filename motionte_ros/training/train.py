@@ -84,6 +84,14 @@ class TrainConfig:
     # half as fast); 1, 1 = off.
     augment_speed_min: float = 1.0
     augment_speed_max: float = 1.0
+    # This share of each batch's windows degraded like a camera body tracker
+    # (data/tracker_degradation.degrade_windows: camera tilt, its frame rate, jitter,
+    # dropped and inferred joints on the input; tilt on the target); 0 = off.
+    # augment_tracker: TrackerDegradation fields ({}: its defaults, the tracker set's).
+    augment_tracker_fraction: float = 0.0
+    augment_tracker: Dict[str, Any] = field(default_factory=dict)
+    # The degraded windows' bone lengths scaled by factors drawn in [1 - this, 1 + this].
+    augment_bone_scale: float = 0.0
     # Weight of output frame t in the loss proportional to t ** -p (mean 1); 0 = uniform.
     loss_horizon_power: float = 0.0
     max_train_windows: int = 0           # > 0: a seeded subset of this many training windows
@@ -359,6 +367,7 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
                          'not synthetic_windows')
     if not 0.0 < lo <= hi:
         raise ValueError(f'need 0 < augment_speed_min <= augment_speed_max, got {lo}, {hi}')
+    degradation = _tracker_augmentation(config)
     val_batches = list(val.batches()) if rank == 0 else []  # gathered once, scored per epoch
     model = registry.build(config.model, {**config.model_config,
                                           'input_dropout': config.input_dropout_end})
@@ -391,6 +400,7 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
         perm = torch.randperm(len(train), generator=torch.Generator().manual_seed(
             config.seed * 1000 + epoch))
         torch.manual_seed(config.seed * 1000 + epoch * world + rank)  # dropout masks
+        tracker_rng = np.random.default_rng([config.seed, epoch, rank, 27])
         net.train()
         total, t0 = 0.0, time.monotonic()
         bar = tqdm(range(steps), desc=f'{config.model} epoch {epoch + 1}/{config.epochs}',
@@ -401,8 +411,10 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
             speeds = None
             if warp:  # seeded by the torch.manual_seed above
                 speeds = (lo + (hi - lo) * torch.rand(len(idx), dtype=torch.float64)).numpy()
-            x, y = augment(*train.gather(idx.numpy(), speeds), config.augment_yaw,
-                           config.augment_mirror)
+            x, y = train.gather(idx.numpy(), speeds)
+            if degradation is not None:
+                x, y = _degrade_share(x, y, fps, config, degradation, tracker_rng)
+            x, y = augment(x, y, config.augment_yaw, config.augment_mirror)
             x, y = x.to(device), y.to(device)  # (b, T, J, 3)
             loss = prediction_loss(net(x), y, x[:, -1:], config.velocity_loss_weight,
                                    config.loss_reduction, config.loss_norm,
@@ -459,6 +471,33 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
     return TrainResult(model=best, checkpoint_path=output, history=history,
                        best_val_mm=best_val, metrics=result_metrics,
                        final_state=final_state)
+
+
+def _tracker_augmentation(config: TrainConfig):
+    """Return the TrackerDegradation of the config's augmentation, or None when it is off."""
+    share = config.augment_tracker_fraction
+    if not 0.0 <= share <= 1.0:
+        raise ValueError(f'augment_tracker_fraction must lie in [0, 1], got {share}')
+    if not 0.0 <= config.augment_bone_scale < 1.0:
+        raise ValueError(f'augment_bone_scale must lie in [0, 1), got {config.augment_bone_scale}')
+    if share == 0.0:
+        return None
+    from motionte_ros.data.tracker_degradation import TrackerDegradation
+    return from_dict(TrackerDegradation, config.augment_tracker, where='augment_tracker')
+
+
+def _degrade_share(x: torch.Tensor, y: torch.Tensor, fps: float, config: TrainConfig,
+                   degradation, rng: np.random.Generator) -> Tuple[torch.Tensor, torch.Tensor]:
+    """Degrade a seeded `augment_tracker_fraction` of the windows (b, T, 24, 3) of a batch."""
+    from motionte_ros.data.tracker_degradation import degrade_windows
+    pick = np.flatnonzero(rng.random(len(x)) < config.augment_tracker_fraction)
+    if len(pick) == 0:
+        return x, y
+    xd, yd = degrade_windows(x[pick].numpy(), y[pick].numpy(), fps, degradation, rng,
+                             bone_scale=config.augment_bone_scale)
+    x, y = x.clone(), y.clone()
+    x[pick], y[pick] = torch.from_numpy(xd).to(x.dtype), torch.from_numpy(yd).to(y.dtype)
+    return x, y
 
 
 def _save(output, model, fps, config, info, history, best_val, classifier, extra,
