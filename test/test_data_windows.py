@@ -69,6 +69,34 @@ def test_window_set_contents_on_a_tiny_recording():
     np.testing.assert_array_equal(targets[0, :, 1, 2], [9, 10])
 
 
+def test_target_roots_give_the_output_part_of_the_pelvis_trajectory():
+    # Roots = frame number along X; target roots = 100 + frame number (another pelvis).
+    frames = np.arange(12, dtype=np.float32)[:, None, None] * np.ones((1, 2, 3), np.float32)
+    roots = np.arange(12.0)[:, None] * np.array([1.0, 0.0, 0.0])
+    means = np.zeros((2, 2, 3))
+    ws = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], 2, 2, 2,
+                         target_frames=frames + 50, roots_m=roots, mean_poses_m=means,
+                         target_roots_m=roots + 100)
+    roots_in, roots_out = ws.gather_roots([1, 2])
+    assert roots_in.dtype == roots_out.dtype == np.float64
+    np.testing.assert_array_equal(roots_in[:, :, 0], [[2, 3], [7, 8]])         # observed
+    np.testing.assert_array_equal(roots_out[:, :, 0], [[104, 105], [109, 110]])  # targets'
+    same = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], 2, 2, 2, roots_m=roots,
+                           mean_poses_m=means)
+    assert same.target_roots_m is same.roots_m                      # default: one trajectory
+    np.testing.assert_array_equal(same.gather_roots([1])[1][0, :, 0], [4, 5])
+    with pytest.raises(ValueError, match='5 target root positions for 12 frames'):
+        make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], 2, 2, 2, roots_m=roots,
+                        mean_poses_m=means, target_roots_m=roots[:5])
+    with pytest.raises(ValueError, match='target_roots_m needs roots_m'):
+        make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], 2, 2, 2,
+                        target_roots_m=roots)
+    warped = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], 2, 2, 2, roots_m=roots,
+                             mean_poses_m=means, target_roots_m=roots + 100)
+    with pytest.raises(AssertionError, match='one root array'):
+        warped.gather_time_warped([0], np.ones(1))
+
+
 def test_time_warped_windows_resample_each_window_and_stay_in_their_recording():
     frames = np.arange(12, dtype=np.float32)[:, None, None] * np.ones((1, 2, 3), np.float32)
     ws = make_window_set(frames, [0, 7], [7, 5], [3, -1], [0, 1], input_frames=2,

@@ -99,6 +99,31 @@ def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path
     assert not np.allclose(x[0, -1], windows.target_frames[windows.recording_offsets[1] + 9])
     assert np.abs(x[0, -1] - windows.target_frames[windows.recording_offsets[1] + 9]).max() \
         < 0.3
+    # Roots and mean poses: global_truth gives back the tracker's own positions (Kinect)
+    # and the clean motion in the tilted frame (degraded), both inputs about their own pelvis.
+    assert windows.has_roots
+    from motionte_ros.data import preprocess
+    from motionte_ros.data.readers import read_recording
+    csv = sorted((FIXTURES / 'kinect_v2' / 'laban').glob('*.csv'))[0]
+    recording = read_recording(csv)
+    tracker = preprocess.resample(recording.positions_m, recording.fps, 60.0)
+    assert tracker.shape[0] == 121
+    train = [r for r in ds.recordings if r.split == 'train']
+    observed, truth = degrade(train[0].absolute_positions_m(), 60.0, TrackerDegradation(), 0)
+    for i, positions, seen in ((kinect, tracker, tracker), (degraded, truth, observed)):
+        start = int(windows.start_frame[i])
+        x, y = windows.gather([i])
+        roots_in, roots_out = windows.gather_roots([i])
+        truth_m, pelvis_m = evaluate.global_truth(y, windows, [i])
+        np.testing.assert_allclose(truth_m[0], positions[start + 10:start + 20], atol=1e-5)
+        np.testing.assert_allclose(pelvis_m[0], positions[start + 10:start + 20, 0],
+                                   atol=1e-12)
+        np.testing.assert_allclose(roots_in[0], seen[start:start + 10, 0], atol=1e-12)
+        np.testing.assert_allclose(x[0] + windows.gather_mean_poses([i])[0]
+                                   + roots_in[0][:, None], seen[start:start + 10], atol=1e-5)
+    # The degraded input's pelvis is the tracker's (jittered), not the truth's.
+    roots_in, _ = windows.gather_roots([degraded])
+    assert 1e-4 < np.abs(roots_in[0] - truth[:10, 0]).max() < 0.1
     with pytest.raises(FileNotFoundError, match='kinect_v2/laban'):
         evaluate.tracker_windows(ds, 'train', tmp_path, TrackerDegradation(), 0)
 
@@ -129,3 +154,14 @@ def test_evaluate_command_scores_the_tracker_set(tmp_path, capsys):
     assert set(results['models']) == {'zero_velocity', 'constant_velocity', 'm'}
     zero = results['models']['zero_velocity']['per_action']['kinect_v2']
     assert 0 < zero['80'] < zero['160']
+    # Global rows as on the other sets: the baselines with their own pelvis and the
+    # checkpoint (no trajectory model here) with the held and constant-velocity pelvis.
+    assert 'global MPJPE (mm): positions in the fixed frame' in table
+    rows = results['global']
+    assert set(rows) == {'zero_velocity', 'constant_velocity', 'm (held pelvis)',
+                         'm (constant_velocity pelvis)'}
+    for entry in rows.values():
+        assert set(entry['global_mm']['per_action']) == {'kinect_v2', 'degraded val'}
+        assert 0 < entry['pelvis_mm']['average']['80'] <= entry['global_mm']['average']['160']
+    held = rows['zero_velocity']['global_mm']['per_action']['kinect_v2']
+    assert held['80'] >= zero['80'] and held['80'] < held['160']

@@ -22,8 +22,10 @@ windows are gathered on demand, so a batch costs only its own memory.
 The frames are root-relative (the dataset removes the pelvis per frame); a
 WindowSet made with `roots_m` (T, 3), the pelvis positions removed, and
 `mean_poses_m` (R, J, 3), each recording's mean pose removed, also gives
-each window's pelvis trajectory (`gather_roots`) and positions in the fixed
-frame (`gather_global`), for global error.
+each window's pelvis trajectory (`gather_roots`) and mean pose
+(`gather_mean_poses`), for global error.  Windows whose targets are cut
+from other frames (`target_frames`: a degraded input, the clean truth) can
+have their own target roots (`target_roots_m`, default `roots_m`).
 """
 
 from typing import Optional, Sequence, Tuple
@@ -52,13 +54,15 @@ class WindowSet:
                  recording_lengths: Optional[np.ndarray] = None,
                  target_frames: Optional[np.ndarray] = None,
                  roots_m: Optional[np.ndarray] = None,
-                 mean_poses_m: Optional[np.ndarray] = None):
+                 mean_poses_m: Optional[np.ndarray] = None,
+                 target_roots_m: Optional[np.ndarray] = None):
         """
         Wrap indices; `recording_offsets[r]` is the first frame of recording r in `frames`.
 
         `target_frames` (same shape as `frames`) is where targets are cut
         from, when they differ from what the model observes (a degraded
-        input, the clean truth); default `frames`.
+        input, the clean truth); default `frames`.  `target_roots_m` (T, 3)
+        is likewise the pelvis of the target frames, default `roots_m`.
         """
         n = len(recording_index)
         if not (frames.ndim == 3):
@@ -83,6 +87,13 @@ class WindowSet:
         if roots_m is not None and len(roots_m) != len(frames):
             raise ValueError(f'{len(roots_m)} root positions for {len(frames)} frames')
         self.roots_m = roots_m                    # (T, 3) pelvis positions, or None
+        if target_roots_m is not None and roots_m is None:
+            raise ValueError('target_roots_m needs roots_m (the observed pelvis)')
+        if target_roots_m is not None and len(target_roots_m) != len(frames):
+            raise ValueError(f'{len(target_roots_m)} target root positions for {len(frames)} '
+                             f'frames')
+        # (T, 3) pelvis of the target frames, or None.
+        self.target_roots_m = roots_m if target_roots_m is None else target_roots_m
         self.mean_poses_m = mean_poses_m          # (R, J, 3) recording mean poses, or None
         self._inputs: Optional[np.ndarray] = None
         self._targets: Optional[np.ndarray] = None
@@ -111,15 +122,22 @@ class WindowSet:
         return self.roots_m is not None and self.mean_poses_m is not None
 
     def gather_roots(self, indices: Sequence[int]) -> Tuple[np.ndarray, np.ndarray]:
-        """Return the pelvis positions (B, input_frames, 3), (B, output_frames, 3) float64."""
+        """
+        Return the pelvis positions (B, input_frames, 3), (B, output_frames, 3) float64.
+
+        The input part is the observed pelvis (`roots_m`), the output part
+        the target frames' (`target_roots_m`).
+        """
         if not self.has_roots:
             raise ValueError('these windows carry no root trajectory (made without roots_m)')
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         first = self.recording_offsets[self.recording_index[indices]] + self.start_frame[indices]
-        length = self.input_frames + self.output_frames
-        rows = np.asarray(self.roots_m[(first[:, None] + np.arange(length)).reshape(-1)],
-                          dtype=np.float64).reshape(len(first), length, 3)
-        return rows[:, :self.input_frames], rows[:, self.input_frames:]
+
+        def cut(source, offset: int, length: int) -> np.ndarray:
+            rows = (first[:, None] + offset + np.arange(length)).reshape(-1)
+            return np.asarray(source[rows], dtype=np.float64).reshape(len(first), length, 3)
+        return (cut(self.roots_m, 0, self.input_frames),
+                cut(self.target_roots_m, self.input_frames, self.output_frames))
 
     def gather_mean_poses(self, indices: Sequence[int]) -> np.ndarray:
         """Return each window's recording mean pose (B, J, 3), removed from its frames."""
@@ -141,6 +159,7 @@ class WindowSet:
         from motionte_ros.data.preprocess import interpolation_weights
         assert self.recording_lengths is not None, 'time warping needs recording_lengths'
         assert self.target_frames is self.frames, 'time warping needs one frame array'
+        assert self.target_roots_m is self.roots_m, 'time warping needs one root array'
         indices = np.asarray(indices, dtype=np.int64).reshape(-1)
         length = self.input_frames + self.output_frames
         rec = self.recording_index[indices]
@@ -178,7 +197,8 @@ def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
                     selected: Sequence[int], input_frames: int, output_frames: int,
                     stride_frames: int, target_frames: Optional[np.ndarray] = None,
                     roots_m: Optional[np.ndarray] = None,
-                    mean_poses_m: Optional[np.ndarray] = None) -> WindowSet:
+                    mean_poses_m: Optional[np.ndarray] = None,
+                    target_roots_m: Optional[np.ndarray] = None) -> WindowSet:
     """Cut every full window pair with the given stride from the selected recordings."""
     index, starts, labels = [], [], []
     for r in selected:
@@ -191,4 +211,5 @@ def make_window_set(frames: np.ndarray, recording_offsets: Sequence[int],
     return WindowSet(frames, np.asarray(recording_offsets), cat(index), cat(starts),
                      cat(labels), input_frames, output_frames,
                      recording_lengths=np.asarray(recording_lengths), target_frames=target_frames,
-                     roots_m=roots_m, mean_poses_m=mean_poses_m)
+                     roots_m=roots_m, mean_poses_m=mean_poses_m,
+                     target_roots_m=target_roots_m)

@@ -37,7 +37,11 @@ tracker's own later frames; and group 'degraded <split>', every trial of the
 split degraded as a tracker degrades it (data/tracker_degradation.py:
 30 Hz, jitter, dropped and inferred joints, camera tilt; the `tracker`
 fields, seeded with `seed`) and scored against the clean motion in the
-tilted frame.  Both root-relative (the normalised windows, as every set).
+tilted frame.  Root-relative (the normalised windows, as every set) and,
+like every set, global: for the Kinect group in the reader's frame (the
+sensor taken as level), for the degraded group in the tilted camera's frame,
+whose Z axis is off vertical by the tilt (the learned pelvis trajectory's
+ground plane is then wrong by it; an untilted fixed frame avoids that).
 """
 
 import argparse
@@ -288,15 +292,18 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
 
 def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed: int):
     """
-    Return the tracker set of one split: (WindowSet, group names).
+    Return the tracker set of one split: (WindowSet with roots, group names).
 
-    Group 0 'kinect_v2': every Kinect v2 CSV in `kinect_folder`, resampled to
-    the dataset's rate, inputs and targets both the tracker's.  Group 1
+    Group 0 'kinect_v2': every Kinect v2 CSV in `kinect_folder` (the
+    reader's standard frame, Z up with the sensor taken as level),
+    resampled to the dataset's rate; inputs, targets and both pelvis
+    trajectories the tracker's, less the recording's mean pose.  Group 1
     'degraded <split>': each trial of the split through
     tracker_degradation.degrade (seed + trial number), inputs the degraded
-    motion, targets the clean motion in the same tilted frame; both with
-    the degraded input's root and mean pose removed, so errors are
-    root-relative.
+    motion about its own (observed) pelvis, targets the clean motion in the
+    same tilted frame about the true pelvis, both less the degraded input's
+    mean pose; so `global_truth` gives back the truth, in the tilted
+    camera's frame (its Z axis is not vertical).
     """
     from motionte_ros.data import preprocess
     from motionte_ros.data.readers import read_recording
@@ -307,26 +314,34 @@ def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed:
     if not files:
         raise FileNotFoundError(f'no Kinect v2 CSV in {kinect_folder} (the tracker set needs '
                                 f'<data root>/{KINECT_FOLDER}, docs/data.md)')
-    inputs, targets, groups = [], [], []
+    inputs, targets, roots, target_roots, means, groups = [], [], [], [], [], []
     for path in files:
         recording = read_recording(path)
-        normalized = preprocess.normalize(preprocess.resample(
-            recording.positions_m, recording.fps, cfg.fps))[0].astype(np.float32)
-        inputs.append(normalized)
-        targets.append(normalized)
+        normalized, root_m, mean_pose_m = preprocess.normalize(preprocess.resample(
+            recording.positions_m, recording.fps, cfg.fps))
+        inputs.append(normalized.astype(np.float32))
+        targets.append(inputs[-1])
+        roots.append(root_m)
+        target_roots.append(root_m)
+        means.append(mean_pose_m)
         groups.append(0)
     recs = [r for r in dataset.recordings if r.split == split]
     for k, r in enumerate(recs):
         observed, truth = degrade(r.absolute_positions_m(), cfg.fps, degradation, seed + k)
-        centred, _, mean_pose = preprocess.normalize(observed)
+        centred, root_m, mean_pose_m = preprocess.normalize(observed)
         inputs.append(centred.astype(np.float32))
-        targets.append((truth - truth[:, :1] - mean_pose).astype(np.float32))
+        targets.append((truth - truth[:, :1] - mean_pose_m).astype(np.float32))
+        roots.append(root_m)
+        target_roots.append(truth[:, 0])
+        means.append(mean_pose_m)
         groups.append(1)
     lengths = np.array([len(p) for p in inputs], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     windows = make_window_set(np.concatenate(inputs), offsets, lengths, groups,
                               range(len(inputs)), cfg.input_frames, cfg.output_frames,
-                              cfg.stride_frames, target_frames=np.concatenate(targets))
+                              cfg.stride_frames, target_frames=np.concatenate(targets),
+                              roots_m=np.concatenate(roots), mean_poses_m=np.stack(means),
+                              target_roots_m=np.concatenate(target_roots))
     return windows, ['kinect_v2', f'degraded {split}']
 
 
