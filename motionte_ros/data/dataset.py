@@ -19,7 +19,11 @@ The CMU training data: trials read, resampled, normalised, split and cached.
 formats listed in INDEX.tsv (AMC and BVH by default; the DAZ-layout BVH of
 cmu/bvh_daz and the DeepMimic retargetings of cmu/deepmimic on request,
 never a row marked CROSS-CHECK ONLY), keeps one copy of each (subject,
-trial), the longest in seconds, resamples to `fps`,
+trial), the longest in seconds, and on request ('expmap') the CMU exp-map
+benchmark's train files that are shown not to be a val or test subject's
+trial (data/copies.py: no copy of one, no length candidate of one; the
+others are left out with their reason in meta 'expmap_decisions'),
+resamples to `fps`,
 removes the root and the trial's mean pose, assigns each subject to one
 split and caches the result under `cache_dir`, keyed by a fingerprint of the config,
 the index rows, the labels, the source files' content and this module's
@@ -27,7 +31,7 @@ format version.
 """
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import hashlib
 import json
 import os
@@ -39,10 +43,12 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple
 from motionte_ros import paths
 from motionte_ros.config import to_dict
 from motionte_ros.data import cmu_index
+from motionte_ros.data import copies
 from motionte_ros.data import labels
 from motionte_ros.data import preprocess
 from motionte_ros.data.asf_amc import read_asf_amc
 from motionte_ros.data.bvh import read_bvh
+from motionte_ros.data.cmu_expmap import read_cmu_expmap
 from motionte_ros.data.deepmimic import read_deepmimic
 from motionte_ros.data.windows import make_window_set, WindowSet
 import numpy as np
@@ -51,6 +57,12 @@ from tqdm import tqdm
 SPLITS = ('train', 'val', 'test')
 # DataConfig.formats entry -> the INDEX.tsv 'format' of its rows.
 INDEX_FORMATS = {'amc': 'amc', 'bvh': 'bvh', 'bvh_daz': 'bvh_daz', 'deepmimic': 'deepmimic_json'}
+# DataConfig.formats entries read from outside INDEX.tsv: the exp-map benchmark's
+# train files (its test files are never training data).
+EXPMAP_FORMAT = 'expmap'
+EXPMAP_TRAIN_FOLDER = Path('expmap_convseq2seq') / 'train'
+EXPMAP_SUBJECT = 'cmu_expmap_train'
+FORMATS = tuple(INDEX_FORMATS) + (EXPMAP_FORMAT,)
 SHORT_TRIAL_POLICIES = ('drop', 'shorter_output', 'keep')
 # Bump when the cached arrays would change for the same config and files.
 CACHE_VERSION = 2  # 2: dropped trials record their subject
@@ -71,7 +83,9 @@ class DataConfig:
     stride_frames: int = 10
     # Source formats, in order of preference when a trial exists in several: some of
     # INDEX_FORMATS.  'bvh_daz' adds the salsa (60, 61) and Indian dance (94) trials,
-    # 'deepmimic' the 50 trials of cmu/deepmimic that are not cross-check copies.
+    # 'deepmimic' the 50 trials of cmu/deepmimic that are not cross-check copies,
+    # 'expmap' the exp-map benchmark's train files that are no val/test subject's
+    # trial (subject EXPMAP_SUBJECT; copies of train trials are skipped).
     formats: Tuple[str, ...] = ('amc', 'bvh')
     # Subjects held out (a subject is never in two splits).  Test {02, 05, 09, 131}:
     # walking and 17 dance trials (05), running (09, one 71-frame trial at 60 Hz,
@@ -105,10 +119,10 @@ class DataConfig:
         overlap = set(self.val_subjects) & set(self.test_subjects)
         if overlap:
             raise ValueError(f'subjects {sorted(overlap)} are in both val and test')
-        bad = [f for f in self.formats if f not in INDEX_FORMATS]
-        if bad or not self.formats:
-            raise ValueError(f'formats must be some of {tuple(INDEX_FORMATS)}, got '
-                             f'{self.formats}')
+        bad = [f for f in self.formats if f not in FORMATS]
+        if bad or not any(f in INDEX_FORMATS for f in self.formats):
+            raise ValueError(f'formats must be some of {FORMATS}, at least one of '
+                             f'{tuple(INDEX_FORMATS)}, got {self.formats}')
         if not (self.fps > 0 and self.input_frames > 0 and self.output_frames > 0
                 and self.stride_frames > 0 and 0 < self.min_output_frames):
             raise ValueError('fps, input_frames, output_frames, stride_frames and '
@@ -223,7 +237,7 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
                                 f'(motionte evaluate --data DIR) or $MOTIONTE_DATA')
     best: Dict[Tuple[str, str], _Source] = {}
     skipped = []
-    wanted = {INDEX_FORMATS[f]: f for f in config.formats}
+    wanted = {INDEX_FORMATS[f]: f for f in config.formats if f in INDEX_FORMATS}
     for entry in cmu_index.load_index(index_path).values():
         if entry.file_format not in wanted or not entry.valid or entry.cross_check:
             continue
@@ -246,12 +260,36 @@ def select_sources(config: DataConfig) -> Tuple[List[_Source], List[str]]:
             skipped.append(str(source.file.relative_to(cmu)))
     sources = sorted(best.values(), key=lambda s: (s.subject, s.trial))
     if not sources:
-        raise ValueError(f'{index_path} lists no valid {"/".join(config.formats)} trial '
+        raise ValueError(f'{index_path} lists no valid {"/".join(wanted.values())} trial '
                          f'(formats: {config.formats})')
     return sources, sorted(skipped)
 
 
-def _fingerprint(config: DataConfig, sources: List[_Source], skipped: List[str]) -> str:
+def select_expmap_sources(config: DataConfig) -> List[_Source]:
+    """List the exp-map benchmark's train files if formats asks for 'expmap', else none."""
+    if EXPMAP_FORMAT not in config.formats:
+        return []
+    cmu = resolve_data_root(config) / 'cmu'
+    folder = cmu / EXPMAP_TRAIN_FOLDER
+    files = sorted(folder.glob('*/*.txt'))
+    if not files:
+        raise FileNotFoundError(f'no exp-map train files {folder}/ACTION/*.txt; drop '
+                                f"'expmap' from formats")
+    return [_Source(path, EXPMAP_FORMAT, EXPMAP_SUBJECT, path.stem,
+                    len(path.read_text().split()) - 1, 120.0,
+                    f'CMU exp-map benchmark, train split, {path.stem}', None)
+            for path in files]
+
+
+def _reference_sources(config: DataConfig) -> List[_Source]:
+    """Return the trials an exp-map file is compared with: of formats plus amc and bvh."""
+    formats = tuple(f for f in config.formats if f in INDEX_FORMATS)
+    formats += tuple(f for f in ('amc', 'bvh') if f not in formats)
+    return select_sources(replace(config, formats=formats))[0]
+
+
+def _fingerprint(config: DataConfig, sources: List[_Source], skipped: List[str],
+                 expmap: List[_Source] = ()) -> str:
     """
     Hash everything that changes the windows or their labels.
 
@@ -261,6 +299,8 @@ def _fingerprint(config: DataConfig, sources: List[_Source], skipped: List[str])
     of every file read.  Paths are relative to the index folder and files are
     hashed by content, so a clone or a copy of the data has the same
     fingerprint (checkpoints record it) and an edited file or row has another.
+    With 'expmap' on, also the exp-map files, the trial list and the trials
+    they are compared with; with it off the hash is what it was before.
     """
     cmu = resolve_data_root(config) / 'cmu'
     digest = hashlib.sha256()
@@ -275,10 +315,22 @@ def _fingerprint(config: DataConfig, sources: List[_Source], skipped: List[str])
         'labels': [labels.action_from_cmu_description(s.description) for s in sources],
     }, sort_keys=True).encode())
     files = sorted({s.file for s in sources} | {s.asf for s in sources if s.asf})
+    if expmap:
+        reference = _reference_sources(config)
+        files = sorted(set(files) | {s.file for s in expmap} | {s.file for s in reference}
+                       | {s.asf for s in reference if s.asf}
+                       | {cmu / copies.TRIAL_DESCRIPTIONS_FILE})
+        digest.update(json.dumps({'expmap_rule': _EXPMAP_RULE}, sort_keys=True).encode())
     for path in files:
         digest.update(path.relative_to(cmu).as_posix().encode())
         digest.update(_content_hash(path))
     return digest.hexdigest()[:20]
+
+
+# What decides an exp-map file (hashed with 'expmap' on: a changed rule rebuilds).
+_EXPMAP_RULE = {'tolerance_m': copies.DUPLICATE_TOLERANCE_M,
+                'copy_frames': copies.COPY_FRAME_TOLERANCE,
+                'length_frames_60hz': copies.LENGTH_TOLERANCE_FRAMES_60HZ, 'version': 1}
 
 
 def _content_hash(path: Path) -> bytes:
@@ -408,6 +460,8 @@ class Dataset:
                                'frames': int(sum(r.num_frames for r in short_kept)),
                                'names': [r.name for r in short_kept]},
             }
+        if 'expmap_decisions' in self.meta:
+            out['expmap_decisions'] = self.meta['expmap_decisions']
         return out
 
 
@@ -421,22 +475,29 @@ def _read_source(source: _Source):
     return read_bvh(source.file, fps=source.fps, description=source.description)
 
 
-def _build(config: DataConfig, sources: List[_Source], progress: bool):
+@dataclass(frozen=True)
+class _Trial:
+    name: str
+    subject: str
+    positions_m: np.ndarray  # (F, 24, 3) normalised, at the dataset's rate
+
+
+def _build(config: DataConfig, sources: List[_Source], progress: bool,
+           expmap: List[_Source] = ()):
     need = config.input_frames + config.output_frames
     keep_at_least = {'drop': need, 'shorter_output': config.input_frames
                      + config.min_output_frames, 'keep': 1}[config.short_trials]
-    positions, roots, means, records, dropped = [], [], [], [], []
+    positions, roots, means, records, dropped, trials = [], [], [], [], [], []
     offset = 0
-    for source in tqdm(sources, desc='reading CMU trials', disable=not progress):
-        recording = _read_source(source)
-        resampled = preprocess.resample(recording.positions_m, recording.fps, config.fps)
+
+    def add(recording, normalized, root_m, mean_pose_m):
+        nonlocal offset
         split = _split_of(config, recording.subject)
-        if resampled.shape[0] < keep_at_least:
+        if normalized.shape[0] < keep_at_least:
             dropped.append({'name': recording.name, 'split': split,
                             'subject': recording.subject,
-                            'frames': int(resampled.shape[0]), 'action': recording.action})
-            continue
-        normalized, root_m, mean_pose_m = preprocess.normalize(resampled)
+                            'frames': int(normalized.shape[0]), 'action': recording.action})
+            return
         positions.append(normalized.astype(np.float32))
         roots.append(root_m.astype(np.float32))
         means.append(mean_pose_m.astype(np.float32))
@@ -445,6 +506,16 @@ def _build(config: DataConfig, sources: List[_Source], progress: bool):
                         'frames': int(normalized.shape[0]), 'source': recording.source,
                         'description': recording.description})
         offset += normalized.shape[0]
+
+    for source in tqdm(sources, desc='reading CMU trials', disable=not progress):
+        recording = _read_source(source)
+        normalized = _normalized(config, recording)
+        if expmap:
+            trials.append(_Trial(recording.name, recording.subject, normalized[0]))
+        add(recording, *normalized)
+    meta = {}
+    if expmap:
+        meta['expmap_decisions'] = _add_expmap(config, sources, expmap, trials, add)
     if not records:
         subjects = sorted({d['subject'] for d in dropped})
         raise ValueError(f'no CMU trial is long enough for the configured windows '
@@ -453,14 +524,61 @@ def _build(config: DataConfig, sources: List[_Source], progress: bool):
                          f'{", ".join(subjects)}; change input_frames/output_frames or '
                          f'short_trials')
     return (np.concatenate(positions), np.concatenate(roots), np.stack(means),
-            {'recordings': records, 'dropped': dropped})
+            {'recordings': records, 'dropped': dropped, **meta})
+
+
+def _normalized(config: DataConfig, recording):
+    """Return (positions, root, mean pose) of a recording resampled to config.fps."""
+    return preprocess.normalize(
+        preprocess.resample(recording.positions_m, recording.fps, config.fps))
+
+
+def _add_expmap(config: DataConfig, sources: List[_Source], expmap: List[_Source],
+                trials: List[_Trial], add) -> List[dict]:
+    """
+    Decide each exp-map train file (data/copies.py), `add` those kept, return the decisions.
+
+    `trials` are the dataset's trials, normalised; the trials of amc/bvh it
+    does not read are read here, so every file is compared with both.
+    """
+    cmu = resolve_data_root(config) / 'cmu'
+    used = {(s.subject, s.trial) for s in sources}
+    trials = list(trials)
+    reference = _reference_sources(config)
+    for source in reference:
+        if (source.subject, source.trial) not in used:
+            recording = _read_source(source)
+            trials.append(_Trial(recording.name, recording.subject,
+                                 _normalized(config, recording)[0]))
+    held = used | {(s.subject, s.trial) for s in reference}
+    listed = copies.read_trial_lengths(cmu / copies.TRIAL_DESCRIPTIONS_FILE)
+    held_out = set(config.val_subjects) | set(config.test_subjects)
+    decisions = []
+    for source in expmap:
+        recording = read_cmu_expmap(source.file)
+        normalized = _normalized(config, recording)
+        this = _Trial(recording.name, recording.subject, normalized[0])
+        copy_of = [(t.name, t.subject) for t in trials if copies.is_copy(this, t)]
+        frames = int(recording.positions_m.shape[0])
+        candidates = [] if copy_of else copies.length_candidates(
+            frames, recording.action, listed, held)
+        decision, reason = copies.expmap_decision(copy_of, candidates, held_out)
+        decisions.append({'file': source.file.relative_to(cmu).as_posix(),
+                          'name': recording.name, 'action': recording.action,
+                          'frames_120hz': frames, 'decision': decision, 'reason': reason,
+                          'copy_of': [name for name, _ in copy_of],
+                          'candidates': [t.name for t in candidates]})
+        if decision == 'kept':
+            add(recording, *normalized)
+    return decisions
 
 
 def build_dataset(config: DataConfig = DataConfig(), progress: bool = False,
                   use_cache: bool = True) -> Dataset:
     """Read, normalise and split the CMU trials, or load them from the cache."""
     sources, skipped = select_sources(config)
-    fingerprint = _fingerprint(config, sources, skipped)
+    expmap = select_expmap_sources(config)
+    fingerprint = _fingerprint(config, sources, skipped, expmap)
     folder = resolve_cache_dir(config) / f'cmu-{fingerprint}'
     if use_cache and (folder / 'meta.json').is_file():
         meta = json.loads((folder / 'meta.json').read_text())
@@ -468,7 +586,7 @@ def build_dataset(config: DataConfig = DataConfig(), progress: bool = False,
                        np.load(folder / 'positions_m.npy', mmap_mode='r'),
                        np.load(folder / 'root_m.npy', mmap_mode='r'),
                        np.load(folder / 'mean_pose_m.npy'), meta)
-    frames, root_m, mean_poses_m, meta = _build(config, sources, progress)
+    frames, root_m, mean_poses_m, meta = _build(config, sources, progress, expmap)
     meta['duplicates_skipped'] = skipped
     meta['fingerprint'] = fingerprint
     meta['config'] = to_dict(config)

@@ -104,11 +104,12 @@ def expmap_windows(data: Mapping[str, Any]):
 
     Both benchmark splits (the encoders train on AMC/BVH trials only), less
     any file that is a copy of a CMU trial of the dataset in any split
-    (corpus.is_copy) and any file of an action that a test-split recording
+    (copies.is_copy) and any file of an action that a test-split recording
     also shows: the benchmark names no subjects, so such a file could be a
     test subject's trial.  Windows as the dataset cuts them (its rate,
     lengths and stride); labels are class indices.
     """
+    from motionte_ros.data.copies import is_copy
     from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root
     from motionte_ros.data.windows import make_window_set
     from motionte_ros.representation import corpus
@@ -118,7 +119,7 @@ def expmap_windows(data: Mapping[str, Any]):
     test_actions = {r.action for r in ds.recordings if r.split == 'test'}
     folder = resolve_data_root(config) / corpus.EXPMAP_FOLDER
     kept = [rec for rec in corpus.read_expmap_recordings(folder, config.fps)
-            if rec.action not in test_actions and not any(corpus.is_copy(rec, c) for c in cmu)]
+            if rec.action not in test_actions and not any(is_copy(rec, c) for c in cmu)]
     if not kept:
         raise ValueError(f'no exp-map file in {folder} is usable for a fit')
     lengths = np.array([r.num_frames for r in kept], dtype=np.int64)

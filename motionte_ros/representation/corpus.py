@@ -35,13 +35,12 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros.config import from_dict
 from motionte_ros.data import labels, preprocess
+from motionte_ros.data.copies import is_copy
 from motionte_ros.data.dataset import build_dataset, DataConfig, resolve_data_root
 from motionte_ros.data.dataset import NormalizedRecording
 import numpy as np
 
 EXPMAP_FOLDER = Path('cmu') / 'expmap_convseq2seq'
-# Mean distance (m) under which an exp-map file counts as a copy of a CMU trial.
-DUPLICATE_TOLERANCE_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -84,17 +83,6 @@ def read_expmap_recordings(folder: Path, fps: float) -> List[LabelledRecording]:
                                      normalised.astype(np.float32),
                                      mean_pose_m.astype(np.float32)))
     return out
-
-
-def is_copy(a: LabelledRecording, b: LabelledRecording,
-            tolerance_m: float = DUPLICATE_TOLERANCE_M) -> bool:
-    """Return whether two recordings are the same motion (same length +-2, close poses)."""
-    if abs(a.num_frames - b.num_frames) > 2:
-        return False
-    n = min(a.num_frames, b.num_frames)
-    # Normalised poses: constant retargeting offsets (e.g. the head) cancel.
-    distance_m = np.linalg.norm(a.positions_m[:n] - b.positions_m[:n], axis=-1).mean()
-    return float(distance_m) < tolerance_m
 
 
 def load_corpus(data: Optional[Dict] = None, include_expmap: bool = True,
