@@ -9,6 +9,8 @@ input_frames: 100      # Δt = 100 frames (1.67 s) in ...
 output_frames: 100     # ... and out
 stride_frames: 10      # frames between consecutive window starts
 formats: [amc, bvh]    # 19 trials exist in both: the longer copy is kept, ties go to AMC
+# also: bvh_daz, deepmimic, expmap (the exp-map benchmark's train files that are no
+# val/test subject's trial; docs/data.md)
 # No subject is in two splits (docs/data.md).  Test: walking + dancing (05), running
 # (09, too short for a window), jumping (131), and 02's walks, jump and everyday
 # 'other' trials (punch, bend and scoop, swordplay, wash self): 22% of the frames.

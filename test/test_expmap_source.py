@@ -19,6 +19,7 @@ from pathlib import Path
 import shutil
 from types import SimpleNamespace
 
+from motionte_ros.data import cli
 from motionte_ros.data import copies
 from motionte_ros.data.dataset import build_dataset, DataConfig, EXPMAP_SUBJECT
 import numpy as np
@@ -134,6 +135,21 @@ def test_expmap_files_are_opt_in_decided_and_fingerprinted(tmp_path):
     assert build_dataset(config).meta['expmap_decisions'] == kept.meta['expmap_decisions']
     with pytest.raises(ValueError, match='at least one of'):
         _config(tmp_path, root, formats=('expmap',))
+
+
+def test_motionte_data_prints_the_decisions(tmp_path, capsys):
+    root = _data_with_expmap(tmp_path, [('35', '9', 'run/jog', 31)])
+    yaml = tmp_path / 'data.yaml'
+    yaml.write_text(f'data_root: {root}\ncache_dir: {tmp_path / "cache"}\n'
+                    'input_frames: 20\noutput_frames: 10\nval_subjects: ["35"]\n'
+                    'test_subjects: []\n')
+    assert cli.main(['show', '--config', str(yaml)]) == 0
+    assert 'exp-map' not in capsys.readouterr().out
+    assert cli.main(['show', '--config', str(yaml), '--formats', 'amc', 'bvh', 'expmap']) == 0
+    out = capsys.readouterr().out
+    assert '| walking_1 | 60 | excluded | length candidate 35_09 of a held-out subject |' in out
+    assert 'kept 0 of 1 exp-map train files' in out
+    assert cli.main(['show', '--config', str(yaml), '--formats', 'c3d']) == 2
 
 
 # ------------------------------------------------------------ on the shared data

@@ -21,6 +21,7 @@ draw a filmstrip PNG of one clip.
 """
 
 import argparse
+import dataclasses
 import sys
 import time
 
@@ -63,6 +64,19 @@ def format_table(summary: dict) -> str:
                  f'{summary["output_frames"]} out, stride {summary["stride_frames"]}, '
                  f'short trials: {summary["short_trials"]}; fingerprint {summary["fingerprint"]}')
     lines.append(f'duplicate copies skipped: {len(summary["duplicates_skipped"])}')
+    if 'expmap_decisions' in summary:
+        lines += ['', format_expmap_decisions(summary['expmap_decisions'])]
+    return '\n'.join(lines)
+
+
+def format_expmap_decisions(decisions) -> str:
+    """Render the exp-map train files' decisions as a Markdown table."""
+    lines = ['| file | frames (120 Hz) | decision | reason |', '|---|---|---|---|']
+    lines += [f'| {d["name"].split("/")[-1]} | {d["frames_120hz"]} | {d["decision"]} | '
+              f'{d["reason"]} |' for d in decisions]
+    kept = [d for d in decisions if d['decision'] == 'kept']
+    lines.append(f'kept {len(kept)} of {len(decisions)} exp-map train files, '
+                 f'{sum(d["frames_120hz"] for d in kept) / 120.0:.1f} s at 120 Hz')
     return '\n'.join(lines)
 
 
@@ -75,6 +89,8 @@ def main(argv=None) -> int:
     for p in (build, show):
         p.add_argument('--config', default='', help='DataConfig YAML (default config/data.yaml)')
         p.add_argument('--json', default='', metavar='PATH', help='write the summary as JSON')
+        p.add_argument('--formats', nargs='+', metavar='FORMAT',
+                       help="the config's formats replaced, e.g. amc bvh expmap")
     build.add_argument('--no-cache', action='store_true', help='rebuild, ignoring the cache')
     show.add_argument('--png', default='', metavar='PATH', help='filmstrip PNG of a clip')
     show.add_argument('--clip', default='', help="clip name, e.g. 'cmu/07_03' (default: first)")
@@ -89,6 +105,8 @@ def main(argv=None) -> int:
 
 def _run(args) -> int:
     config = _config(args.config)
+    if args.formats:
+        config = dataclasses.replace(config, formats=tuple(args.formats))
     start = time.perf_counter()
     dataset = build_dataset(config, progress=sys.stderr.isatty(),
                             use_cache=not getattr(args, 'no_cache', False))
