@@ -135,6 +135,9 @@ def test_expmap_files_are_opt_in_decided_and_fingerprinted(tmp_path):
     assert build_dataset(config).meta['expmap_decisions'] == kept.meta['expmap_decisions']
     with pytest.raises(ValueError, match='at least one of'):
         _config(tmp_path, root, formats=('expmap',))
+    (root / 'cmu' / copies.TRIAL_DESCRIPTIONS_FILE).unlink()
+    with pytest.raises(FileNotFoundError, match="no CMU trial list .* drop 'expmap'"):
+        build_dataset(config)
 
 
 def test_motionte_data_prints_the_decisions(tmp_path, capsys):

@@ -275,6 +275,10 @@ def select_expmap_sources(config: DataConfig) -> List[_Source]:
     if not files:
         raise FileNotFoundError(f'no exp-map train files {folder}/ACTION/*.txt; drop '
                                 f"'expmap' from formats")
+    if not (cmu / copies.TRIAL_DESCRIPTIONS_FILE).is_file():
+        raise FileNotFoundError(f'no CMU trial list {cmu / copies.TRIAL_DESCRIPTIONS_FILE} '
+                                f"(the exp-map files' length check needs it); drop 'expmap' "
+                                f'from formats')
     return [_Source(path, EXPMAP_FORMAT, EXPMAP_SUBJECT, path.stem,
                     len(path.read_text().split()) - 1, 120.0,
                     f'CMU exp-map benchmark, train split, {path.stem}', None)
