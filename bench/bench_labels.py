@@ -16,8 +16,10 @@
 r"""
 How steady and how quick the published action label is: raw against smoothed.
 
-Every recording of one split of the classifier's corpus (default: test;
-representation/action_classifier.py) is streamed frame by frame at 60 Hz
+Every recording of one split of the classifier's corpus (default: test; the
+data and the subject split the checkpoint's classifier was trained with,
+--data and --test-subjects override them; representation/action_classifier.py)
+is streamed frame by frame at 60 Hz
 through the pure Predictor (classify on, a forecast at every frame), and
 each published label is compared with the truth (the recording's class, or
 unknown for an 'other' trial).  Raw: the classifier's own label (the calibrated
@@ -44,12 +46,15 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from motionte_ros import cpu
 from motionte_ros.body import skeleton
-from motionte_ros.config import write_json
+from motionte_ros.config import from_dict, write_json
 from motionte_ros.data.dataset import add_data_arguments, data_arguments
 from motionte_ros.models import checkpoint
 from motionte_ros.online.label_filter import decide, evidence, LabelFilter, LabelFilterConfig
 from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
 from motionte_ros.representation import corpus
+from motionte_ros.representation.action_classifier import choose_threshold
+from motionte_ros.representation.action_classifier import ClassifierTrainConfig
+from motionte_ros.representation.action_classifier import split_corpus
 import numpy as np
 
 T0_NS = 1_700_000_000_000_000_000
@@ -105,16 +110,31 @@ def first_time(times: np.ndarray, labels: List[str], label: str, after_s: float
     return None
 
 
+def training_config(ckpt):
+    """
+    Return the ClassifierTrainConfig the checkpoint's classifier was trained with.
+
+    The defaults where it records none; keys of an older config that no longer
+    exist (the recording split before the subject split) are dropped.
+    """
+    if not (ckpt.metrics.get('classifier') and 'classifier_training' in ckpt.extra):
+        return ClassifierTrainConfig()
+    known = {f.name for f in dataclasses.fields(ClassifierTrainConfig)}
+    return from_dict(ClassifierTrainConfig, {k: v for k, v in
+                                             ckpt.extra['classifier_training'].items()
+                                             if k in known})
+
+
 def load(split: str, ckpt, data=None):
-    """Return (name, truth label, root-relative poses (F, 24, 3)) of a split's recordings."""
-    from motionte_ros.representation.action_classifier import ClassifierTrainConfig
-    from motionte_ros.representation.action_classifier import split_corpus
-    recordings, _, fps = corpus.load_corpus(data or {}, True, include_other=True)
-    config = ClassifierTrainConfig(data=dict(data or {}))
-    if ckpt.metrics.get('classifier') and 'classifier_training' in ckpt.extra:
-        from motionte_ros.config import from_dict
-        config = from_dict(ClassifierTrainConfig, ckpt.extra['classifier_training'])
-    _, _, splits = split_corpus(recordings, config)
+    """
+    Return (name, truth label, root-relative poses (F, 24, 3)) of a split's recordings, fps.
+
+    data: the DataConfig fields (default: those the classifier was trained with).
+    """
+    config = training_config(ckpt)
+    data = dict(config.data if data is None else data)
+    recordings, _, fps = corpus.load_corpus(data, config.include_expmap, include_other=True)
+    _, _, splits, _ = split_corpus(recordings)
     clf = ckpt.classifier.config
     out = []
     for rec, s in zip(recordings, splits):
@@ -131,8 +151,15 @@ def load(split: str, ckpt, data=None):
 
 
 def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
-        data=None, max_seconds: float = 0.0, sweep: Sequence[LabelFilterConfig] = ()) -> Dict:
-    """Replay a split's recordings and two-action clips; return the measurements."""
+        data=None, max_seconds: float = 0.0, sweep: Sequence[LabelFilterConfig] = (),
+        sweep_unknown_targets: Sequence[float] = ()) -> Dict:
+    """
+    Replay a split's recordings and two-action clips; return the measurements.
+
+    The sweep scores every filter of `sweep` at the checkpoint's unknown threshold,
+    or, where `sweep_unknown_targets` are given, at each threshold that turns that
+    share of the split's 'other' frames unknown (the classifier's rule, on this split).
+    """
     recordings, fps = load(split, ckpt, data)
     config = PredictorConfig(classify=True, smooth_labels=True, label_filter=filter_config)
     clf = ckpt.classifier.config
@@ -167,18 +194,20 @@ def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
                           'change_s': min(frames, len(poses_a)) / fps})
             pair_streams.append((times, raw, probs))
 
-    def score(filter_cfg):
+    def score(filter_cfg, threshold):
         out_singles = []
-        for entry, (times, raw, probs) in zip(singles, single_streams):
-            smoothed = smooth(times, probs, labels, clf.unknown_threshold, filter_cfg)
+        for entry, (times, _, probs) in zip(singles, single_streams):
+            raw = [labels[k] for k in decide(probs, threshold)]
+            smoothed = smooth(times, probs, labels, threshold, filter_cfg)
             e = dict(entry)
             for kind, lab in (('raw', raw), ('smoothed', smoothed)):
                 e[kind] = {'changes': changes(lab),
                            'accuracy': float(np.mean([v == e['truth'] for v in lab]))}
             out_singles.append(e)
         out_pairs = []
-        for entry, (times, raw, probs) in zip(pairs, pair_streams):
-            smoothed = smooth(times, probs, labels, clf.unknown_threshold, filter_cfg)
+        for entry, (times, _, probs) in zip(pairs, pair_streams):
+            raw = [labels[k] for k in decide(probs, threshold)]
+            smoothed = smooth(times, probs, labels, threshold, filter_cfg)
             e = dict(entry)
             after = [v for t, v in zip(times, raw) if t >= e['change_s']]
             e['raw_share_after'] = float(np.mean([v == e['to'] for v in after])) if after else 0.0
@@ -188,22 +217,32 @@ def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
             out_pairs.append(e)
         return out_singles, out_pairs
 
-    scored_singles, scored_pairs = score(filter_config)
+    scored_singles, scored_pairs = score(filter_config, clf.unknown_threshold)
     result = {'split': split, 'fps': fps, 'filter': dataclasses.asdict(filter_config),
               'segment_s': segment_s, 'max_seconds': max_seconds, 'singles': scored_singles,
-              'pairs': scored_pairs, 'summary': summarise(scored_singles, scored_pairs),
+              'pairs': scored_pairs,
+              'summary': summarise(scored_singles, scored_pairs, clf.unknown_label),
               'sweep': []}
-    for cfg in sweep:
-        s_, p_ = score(cfg)
-        result['sweep'].append({'filter': dataclasses.asdict(cfg),
-                                'summary': summarise(s_, p_)})
+    other = [probs for entry, (_, _, probs) in zip(singles, single_streams)
+             if entry['truth'] == clf.unknown_label]
+    other_top = np.concatenate(other).max(axis=1) if other else np.zeros(0)
+    thresholds = ([(target, choose_threshold(other_top, target))
+                   for target in sweep_unknown_targets] or [(None, clf.unknown_threshold)])
+    for target, threshold in thresholds:
+        for cfg in sweep:
+            s_, p_ = score(cfg, threshold)
+            result['sweep'].append({'filter': dataclasses.asdict(cfg), 'unknown_target': target,
+                                    'unknown_threshold': threshold,
+                                    'summary': summarise(s_, p_, clf.unknown_label)})
     return result
 
 
-def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
-    """Return changes per 10 s, accuracy and change delays, raw and smoothed."""
+def summarise(singles: List[Dict], pairs: List[Dict], unknown_label: str = 'unknown') -> Dict:
+    """Return changes per 10 s, accuracy, 'other' published unknown and change delays."""
     out = {}
     duration = sum(s['duration_s'] for s in singles)
+    other = [s for s in singles if s['truth'] == unknown_label]
+    other_s = sum(s['duration_s'] for s in other)
     for kind in ('raw', 'smoothed'):
         per10 = [10.0 * s[kind]['changes'] / s['duration_s'] for s in singles]
         delays = [p[kind]['delay_s'] for p in pairs]
@@ -217,6 +256,9 @@ def summarise(singles: List[Dict], pairs: List[Dict]) -> Dict:
             'clips_over_1_per_10s': int(sum(v > 1.0 for v in per10)),
             'accuracy': float(sum(s[kind]['accuracy'] * s['duration_s'] for s in singles)
                               / duration) if duration else float('nan'),
+            # Of the 'other' clips' time, the share published unknown.
+            'other_unknown': float(sum(s[kind]['accuracy'] * s['duration_s'] for s in other)
+                                   / other_s) if other_s else float('nan'),
             'pairs': len(pairs), 'followed': len(followed),
             'within_0.5s': int(sum(d <= MAX_CHANGE_DELAY_S for d in followed)),
             'median_delay_s': float(np.median(followed)) if followed else float('nan'),
@@ -240,27 +282,39 @@ def format_table(result: Dict) -> str:
                      f"{10 * s['raw']['changes'] / d:11.1f}"
                      f"{10 * s['smoothed']['changes'] / d:10.1f}"
                      f"{100 * s['raw']['accuracy']:7.1f}%{100 * s['smoothed']['accuracy']:7.1f}%")
+    lines.append(f"{'from -> to':<34}{'recognised':>11}{'raw delay s':>12}{'sm delay s':>11}")
+    for p in result['pairs']:
+        delays = [p[kind]['delay_s'] for kind in ('raw', 'smoothed')]
+        lines.append(f"{p['from'] + ' -> ' + p['to']:<34}"
+                     f"{'yes' if p['raw_share_after'] >= 0.5 else 'no':>11}"
+                     + ''.join(f"{'-' if d is None else f'{d:.2f}':>{w}}"
+                               for d, w in zip(delays, (12, 11))))
     lines.append(f"{'':<18}{'changes/10 s':>13}{'max/clip':>9}{'clips>1':>8}{'accuracy':>9}"
                  f"{'followed':>9}{'<=0.5 s':>8}{'median s':>9}{'max s':>7}"
-                 f"{'recognised <=0.5 s':>19}")
+                 f"{'recognised <=0.5 s':>19}{'other->unknown':>15}")
     for kind in ('raw', 'smoothed'):
         v = result['summary'][kind]
         lines.append(f"{kind:<18}{v['changes_per_10s']:13.2f}{v['max_changes_per_10s']:9.2f}"
                      f"{v['clips_over_1_per_10s']:8d}{100 * v['accuracy']:8.1f}%"
                      f"{v['followed']:>5d}/{v['pairs']:<3d}{v['within_0.5s']:8d}"
                      f"{v['median_delay_s']:9.2f}{v['max_delay_s']:7.2f}"
-                     f"{v['recognised_within_0.5s']:>12d}/{v['recognised_pairs']}")
+                     f"{v['recognised_within_0.5s']:>12d}/{v['recognised_pairs']:<6d}"
+                     f"{100 * v['other_unknown']:14.1f}%")
     if result['sweep']:
-        lines.append('sweep (smoothed): switch_rate_hz evidence_interval_s hysteresis -> '
-                     'changes/10 s, max/clip, accuracy, followed <= 0.5 s, median delay s')
+        lines.append('sweep (smoothed): unknown threshold, switch_rate_hz evidence_interval_s '
+                     'hysteresis -> '
+                     'changes/10 s, max/clip, accuracy, followed <= 0.5 s, median delay s, '
+                     'recognised <= 0.5 s, other -> unknown')
         for entry in result['sweep']:
             v, f = entry['summary']['smoothed'], entry['filter']
-            lines.append(f"  {f['switch_rate_hz']:6.3g} {f['evidence_interval_s']:6.3g} "
+            lines.append(f"  {entry['unknown_threshold']:.3f} "
+                         f"{f['switch_rate_hz']:6.3g} {f['evidence_interval_s']:6.3g} "
                          f"{f['hysteresis']:5.3g} -> "
                          f"{v['changes_per_10s']:6.2f} {v['max_changes_per_10s']:6.2f} "
                          f"{100 * v['accuracy']:6.1f}% {v['within_0.5s']:3d}/{v['pairs']:<3d}"
                          f"{v['median_delay_s']:6.2f} recognised "
-                         f"{v['recognised_within_0.5s']}/{v['recognised_pairs']}")
+                         f"{v['recognised_within_0.5s']}/{v['recognised_pairs']} "
+                         f"{100 * v['other_unknown']:.1f}%")
     return '\n'.join(lines)
 
 
@@ -285,6 +339,9 @@ def main(argv=None) -> int:
                         help='... and evidence intervals (every combination)')
     parser.add_argument('--sweep-hysteresis', type=float, nargs='*',
                         default=[LabelFilterConfig.hysteresis], help='... and hysteresis')
+    parser.add_argument('--sweep-unknown-targets', type=float, nargs='*', default=[],
+                        help="... at the thresholds that turn these shares of the split's "
+                             "'other' frames unknown (default: the checkpoint's threshold)")
     parser.add_argument('--hysteresis', type=float, default=LabelFilterConfig.hysteresis)
     parser.add_argument('--json', help='write the results here')
     args = parser.parse_args(argv)
@@ -296,8 +353,9 @@ def main(argv=None) -> int:
              for i in args.sweep_intervals_s for h in args.sweep_hysteresis]
     result = run(ckpt, args.split, LabelFilterConfig(args.switch_rate_hz,
                                                      args.evidence_interval_s, args.hysteresis),
-                 args.segment_s, data=data_arguments({}, args),
-                 max_seconds=args.max_seconds, sweep=sweep)
+                 args.segment_s, data=data_arguments(training_config(ckpt).data, args),
+                 max_seconds=args.max_seconds, sweep=sweep,
+                 sweep_unknown_targets=args.sweep_unknown_targets)
     result['checkpoint'] = args.checkpoint
     print(format_table(result))
     if args.json:

@@ -1,11 +1,14 @@
 # The published action classifier (motionte_ros/representation/action_classifier.py):
 #   motionte classifier --checkpoint models/h_te_cmu.pt --config config/classifier.yaml \
 #     --output models/h_te_cmu.pt --json out/classifier.json
-# Every labelled trial outside the test split trains or validates; docs/representation.md.
-data: {}                  # DataConfig fields; {} = the default CMU dataset and splits
-include_expmap: true      # the CMU exp-map benchmark's recordings (copies of CMU trials left out)
-min_recordings: 2         # a class needs a training and a validation recording outside test
-val_fraction: 0.25        # recordings of each class and of 'other' held out for validation
+# Split by subject: every trial is in its subject's split; docs/representation.md.
+data:                     # DataConfig fields (motionte_ros/data/dataset.py)
+  formats: [amc, bvh, bvh_daz, deepmimic]   # + salsa 60/61, Indian dance 94, DeepMimic
+  val_subjects: ['01', '35', '94']          # no recording of theirs trains
+  test_subjects: ['02', '05', '09', '131']  # only scored; every other subject trains
+include_expmap: true      # the CMU exp-map benchmark's recordings (copies of CMU trials left
+                          # out; no subject given): its train files train, its test files
+                          # validate. A class needs a training and a validation recording.
 feature: bottleneck       # encoder layer classified
 history_s: 0.17           # its windows of the last 0.17 s pooled (chosen on validation)
 history_pool: mean        # their mean

@@ -37,7 +37,7 @@ import torch
 FPS = 60.0
 
 
-def _recording(name, label, freq_hz, seed, split='train', frames=240):
+def _recording(name, label, freq_hz, seed, split='train', frames=240, subject='t0'):
     """Return a synthetic normalised recording whose joints swing at its class's frequency."""
     style = np.random.default_rng(100 + label)
     t_s = np.arange(frames)[:, None, None] / FPS
@@ -49,17 +49,27 @@ def _recording(name, label, freq_hz, seed, split='train', frames=240):
     motion += 0.01 * rng.normal(size=motion.shape).astype(np.float32)
     motion[:, 0] = 0.0
     return corpus.LabelledRecording(name, label, split, motion - motion.mean(axis=0),
-                                    skeleton.rest_pose_m().astype(np.float32))
+                                    skeleton.rest_pose_m().astype(np.float32), subject)
 
 
 def _corpus():
+    """
+    Return recordings of training subjects t0-t2, validation subject v, test subject x.
+
+    Split as the dataset splits subjects; the exp-map-like files (no subject) by folder.
+    """
     recs = []
     for label, freq in ((0, 0.5), (1, 1.5), (3, 3.0)):
-        recs += [_recording(f'c{label}_{i}', label, freq, 10 * label + i) for i in range(4)]
-        recs.append(_recording(f'c{label}_test', label, freq, 99 + label, 'test'))
-    recs.append(_recording('lonely', 4, 2.2, 7))  # one recording: not supported
-    recs += [_recording(f'other{i}', -1, 5.0 + i, 50 + i) for i in range(4)]
-    recs.append(_recording('other_test', -1, 6.5, 60, 'test'))
+        recs += [_recording(f'c{label}_{i}', label, freq, 10 * label + i, subject=f't{i}')
+                 for i in range(3)]
+        recs.append(_recording(f'c{label}_val', label, freq, 10 * label + 3, 'val', subject='v'))
+        recs.append(_recording(f'c{label}_test', label, freq, 99 + label, 'test', subject='x'))
+    recs.append(_recording('lonely', 4, 2.2, 7))  # cartwheel: no validation recording
+    recs.append(_recording('expmap/train/walking_9', 0, 0.5, 8, subject=''))
+    recs.append(_recording('expmap/test/basketball_1', 5, 4.0, 9, 'test', subject=''))
+    recs += [_recording(f'other{i}', -1, 5.0 + i, 50 + i, subject=f't{i}') for i in range(3)]
+    recs.append(_recording('other_val', -1, 8.0, 53, 'val', subject='v'))
+    recs.append(_recording('other_test', -1, 6.5, 60, 'test', subject='x'))
     return recs
 
 
@@ -79,16 +89,59 @@ def test_ece_temperature_threshold_and_decision_by_hand():
     assert decide(probs, 0.5).tolist() == [0, 3]  # 3: unknown
 
 
-def test_split_keeps_the_test_split_out_and_validates_every_class():
+def test_split_is_by_subject_and_a_class_needs_training_and_validation():
     recs = _corpus()
-    names, classes, split = ac.split_corpus(recs, ac.ClassifierTrainConfig())
-    assert names == ('walking', 'running', 'dancing')  # cartwheel has one recording
+    names, classes, split, unsupported = ac.split_corpus(recs)
+    assert names == ('walking', 'running', 'dancing')
+    # A class without a validation (cartwheel) or a training recording (basketball) is none.
+    assert unsupported == {'cartwheel': 'no validation recording',
+                           'basketball': 'no training recording'}
     by_name = {r.name: (c, s) for r, c, s in zip(recs, classes, split)}
     assert by_name['lonely'][0] == -2 and by_name['other_test'] == (-1, 'test')
+    # Each subject is in its dataset split, in one split only; the exp-map files by folder.
+    assert {r.subject: s for r, s in zip(recs, split) if r.subject} == {
+        't0': 'train', 't1': 'train', 't2': 'train', 'v': 'val', 'x': 'test'}
+    assert by_name['expmap/train/walking_9'] == (0, 'train')
+    assert by_name['expmap/test/basketball_1'] == (-2, 'val')
     for k in range(3):
-        used = {s for c, s in zip(classes, split) if c == k}
-        assert used == {'train', 'val', 'test'}
+        assert {s for c, s in zip(classes, split) if c == k} == {'train', 'val', 'test'}
     assert {s for c, s in zip(classes, split) if c == -1} == {'train', 'val', 'test'}
+    # The per-class table: who trains, validates and tests, with recordings and seconds.
+    table = ac.subject_table(recs, split, FPS)
+    assert list(table) == ['walking', 'running', 'dancing', 'cartwheel', 'basketball', 'other']
+    assert table['walking'] == {
+        'train': {'expmap': {'recordings': 1, 'seconds': 4.0},
+                  't0': {'recordings': 1, 'seconds': 4.0}, 't1': {'recordings': 1, 'seconds': 4.0},
+                  't2': {'recordings': 1, 'seconds': 4.0}},
+        'val': {'v': {'recordings': 1, 'seconds': 4.0}},
+        'test': {'x': {'recordings': 1, 'seconds': 4.0}}}
+    assert table['basketball'] == {'train': {}, 'test': {},
+                                   'val': {'expmap': {'recordings': 1, 'seconds': 4.0}}}
+    text = ac.format_subjects(table, names, unsupported)
+    assert 'v (1, 4 s)' in text and 'no class: no training recording' in text
+
+
+def test_no_recording_of_a_validation_subject_trains(tiny_checkpoint, tmp_path):
+    """Other motion for the validation subject: the same network, another calibration."""
+    config = ac.ClassifierTrainConfig(epochs=3, train_stride_frames=8, eval_stride_frames=8,
+                                      num_threads=1)
+    # Three walks of the validation subject: a split by share of recordings trains one.
+    more = [_recording(f'c0_val{i}', 0, 0.5, 80 + i, 'val', subject='v') for i in (2, 3)]
+    results, weights = [], []
+    for shift in (0.0, 0.3):
+        recs = [dataclasses.replace(r, positions_m=r.positions_m + np.float32(shift))
+                if r.subject == 'v' else r for r in _corpus() + more]
+        out = tmp_path / f'v{shift}.pt'
+        results.append(ac.run(tiny_checkpoint, config, output=out, recordings=recs, fps=FPS))
+        weights.append(checkpoint.load(out).classifier.state_dict())
+    for key in weights[0]:
+        torch.testing.assert_close(weights[0][key], weights[1][key])
+    assert results[0]['val']['per_class'] != results[1]['val']['per_class']
+    subjects = results[0]['subjects']
+    for action, splits in subjects.items():
+        assert not set(splits['train']) & set(splits['val']) - {ac.EXPMAP_SUBJECT}, action
+    assert results[0]['unsupported'] == {'cartwheel': 'no validation recording',
+                                         'basketball': 'no training recording'}
 
 
 def test_classifier_is_calibrated_and_written_into_a_self_describing_checkpoint(
@@ -297,7 +350,7 @@ def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
         assert clf.config.recent_mean_s == 0.3
         taken = recent_mean_poses(rec.positions_m, FPS, 0.3)[ends]
     else:
-        _, classes, split = ac.split_corpus(recs, config)
+        _, classes, split, _ = ac.split_corpus(recs)
         train = [r for r, s, c in zip(recs, split, classes) if s == 'train' and c >= -1]
         if input_mean == 'fixed':  # the training recordings' mean pose (unsupported class not)
             fixed = np.mean([r.mean_pose_m for r in train], axis=0)
@@ -390,7 +443,7 @@ def test_yaw_copies_turn_poses_and_mean_pose_together_about_z(tiny_checkpoint, t
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):
     recs = [_recording('a', 0, 0.5, 1), _recording('b', 1, 1.5, 2)]
-    with pytest.raises(ValueError, match='min_recordings'):
+    with pytest.raises(ValueError, match='val_subjects'):
         ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(num_threads=1), recordings=recs,
                fps=FPS)
     with pytest.raises(ValueError, match='unknown_target'):

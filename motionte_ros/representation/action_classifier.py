@@ -17,13 +17,16 @@ Put a calibrated action classifier with `unknown` onto a checkpoint: `motionte c
 
 `motionte classifier --checkpoint C.pt --config config/classifier.yaml --output C2.pt`
 
-The recordings are every labelled trial of ../shared/data (CMU AMC/BVH and
-the exp-map benchmark's files that are no copy of a CMU trial, corpus.py)
-and the CMU trials of no class ('other').  Those of the test split (the
-dataset's test subjects, the exp-map benchmark's test folder) are only
-scored.  A class is supported when it has at least `min_recordings` other
-recordings; of each class and of the 'other' trials a quarter of the
-recordings (at least one) is the validation split, the rest trains.  The
+The recordings are every labelled trial of ../shared/data (CMU AMC/BVH,
+and the DAZ BVH and DeepMimic trials where `data.formats` names them; the
+exp-map benchmark's files that are no copy of a CMU trial, corpus.py) and the
+CMU trials of no class ('other').  The split is by subject: a CMU trial is in
+its subject's split (`data.val_subjects`, `data.test_subjects`; every other
+subject trains), so no subject is in two splits; the exp-map files name no
+subject, so the benchmark's train files train and its test files validate
+(EXPMAP_SPLITS).  Test recordings are only scored.  A class is supported when
+it has a training and a validation recording; a class without either is no
+class (its recordings are left out; `unsupported` says why).  The
 N-50-20-M classifier (models/classifier.py) trains on the encoder's
 `feature` layer of the window ending at every `train_stride_frames`-th
 frame (less the mean pose `input_mean` names, as the Predictor takes it off:
@@ -63,6 +66,10 @@ import numpy as np
 import torch
 
 SPLITS = ('train', 'val', 'test')
+# The exp-map benchmark's files name no subject: its train files train and its test files
+# (held out by the benchmark, no motion in both) validate; test is the test subjects alone.
+EXPMAP_SPLITS = {'train': 'train', 'test': 'val'}
+EXPMAP_SUBJECT = 'expmap'  # how the subject tables name the exp-map files' (unknown) people
 
 
 @dataclass(frozen=True)
@@ -71,8 +78,6 @@ class ClassifierTrainConfig:
 
     data: Dict[str, Any] = field(default_factory=dict)  # DataConfig fields (data/dataset.py)
     include_expmap: bool = True          # the CMU exp-map benchmark's recordings join
-    min_recordings: int = 2              # non-test recordings a class needs (train + val)
-    val_fraction: float = 0.25           # recordings of each class (and of 'other') validated
     feature: str = 'bottleneck'          # encoder layer classified
     history_s: float = 0.0               # its windows of this many seconds pooled; 0: one
     history_pool: str = 'mean'           # how (models/classifier.HISTORY_POOLS)
@@ -98,13 +103,11 @@ class ClassifierTrainConfig:
     outlier_weight: float = 0.5          # weight of the 'other' windows' uniform target
     unknown_target: float = 0.95         # share of validation 'other' windows made unknown
     ece_bins: int = 15                   # equal-width confidence bins of the ECE
-    seed: int = 0                        # seeds the split, subsets and the training
+    seed: int = 0                        # seeds the subsets and the training
     num_threads: int = 2                 # CPU threads
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the bad one."""
-        if not 0.0 < self.val_fraction < 1.0:
-            raise ValueError(f'val_fraction must lie in (0, 1), got {self.val_fraction}')
         if not 0.0 <= self.unknown_target < 1.0:
             raise ValueError(f'unknown_target must lie in [0, 1), got {self.unknown_target}')
         if not self.history_s >= 0:
@@ -112,8 +115,6 @@ class ClassifierTrainConfig:
         if self.history_pool not in HISTORY_POOLS:
             raise ValueError(f'history_pool must be one of {HISTORY_POOLS}, got '
                              f'{self.history_pool!r}')
-        if self.min_recordings < 2:
-            raise ValueError('min_recordings must be >= 2 (one to train, one to validate)')
         if self.mean_pose_swaps < 0:
             raise ValueError(f'mean_pose_swaps must be >= 0, got {self.mean_pose_swaps}')
         if self.yaw_copies < 0:
@@ -121,28 +122,70 @@ class ClassifierTrainConfig:
         check_input_mean(self.input_mean, self.recent_mean_s)
 
 
-def split_corpus(recordings: Sequence[corpus.LabelledRecording], config: ClassifierTrainConfig
-                 ) -> Tuple[Tuple[str, ...], np.ndarray, np.ndarray]:
-    """
-    Return the supported class names, each recording's class (R,) and its split (R,).
+def recording_split(recording: corpus.LabelledRecording) -> str:
+    """Return the classifier's split of a recording: its subject's, or EXPMAP_SPLITS'."""
+    if recording.subject:
+        return recording.encoder_split
+    return EXPMAP_SPLITS.get(recording.encoder_split, recording.encoder_split)
 
-    Class -1 is 'other'; -2 a class with too few recordings (not used).
+
+def split_corpus(recordings: Sequence[corpus.LabelledRecording]
+                 ) -> Tuple[Tuple[str, ...], np.ndarray, np.ndarray, Dict[str, str]]:
     """
-    is_test = np.array([r.encoder_split == 'test' for r in recordings])
-    counts = {}
-    for r, test in zip(recordings, is_test):
-        if r.label >= 0 and not test:
-            counts[r.label] = counts.get(r.label, 0) + 1
-    supported = sorted(k for k, n in counts.items() if n >= config.min_recordings)
+    Return the supported class names, each recording's class (R,) and split (R,), and why not.
+
+    The split is recording_split's (by subject).  Class -1 is 'other'; -2 a class
+    without a training or a validation recording (left out); the last value maps
+    each such class name to the reason.
+    """
+    split = np.array([recording_split(r) for r in recordings], dtype=object)
+    found: Dict[int, set] = {}
+    for r, s in zip(recordings, split):
+        if r.label >= 0:
+            found.setdefault(r.label, set()).add(s)
+    supported = sorted(k for k, s in found.items() if {'train', 'val'} <= s)
+    unsupported = {action_labels.CLASS_NAMES[k]: ' and '.join(
+        f'no {what} recording' for what, name in (('training', 'train'), ('validation', 'val'))
+        if name not in s) for k, s in sorted(found.items()) if k not in supported}
     remap = {old: new for new, old in enumerate(supported)}
-    classes = np.array([remap.get(r.label, -2) if r.label >= 0 else -1 for r in recordings])
-    split = np.where(is_test, 'test', 'train').astype(object)
-    pool = [i for i in range(len(recordings)) if not is_test[i] and classes[i] >= -1]
-    relabelled = [dataclasses.replace(recordings[i], label=int(classes[i])) for i in pool]
-    _, held = corpus.split_recordings(relabelled, config.val_fraction, config.seed)
-    split[[pool[i] for i in held]] = 'val'
+    classes = np.array([remap.get(r.label, -2) if r.label >= 0 else -1 for r in recordings],
+                       dtype=np.int64)
     names = tuple(action_labels.CLASS_NAMES[k] for k in supported)
-    return names, classes, split
+    return names, classes, split, unsupported
+
+
+def subject_table(recordings: Sequence[corpus.LabelledRecording], split: np.ndarray,
+                  fps: float) -> Dict[str, Dict[str, Dict[str, Dict[str, float]]]]:
+    """
+    Return per action ('other' included) and split the subjects' recordings and seconds.
+
+    {action: {split: {subject: {'recordings': n, 'seconds': s}}}}; the exp-map files'
+    subject is EXPMAP_SUBJECT.
+    """
+    table: Dict[str, Dict[str, Dict[str, Dict[str, float]]]] = {}
+    for r, s in zip(recordings, split):
+        entry = table.setdefault(r.action, {name: {} for name in SPLITS})[s].setdefault(
+            r.subject or EXPMAP_SUBJECT, {'recordings': 0, 'seconds': 0.0})
+        entry['recordings'] += 1
+        entry['seconds'] += r.num_frames / fps
+    order = list(action_labels.CLASS_NAMES) + [action_labels.OTHER]
+    return {action: {name: dict(sorted(table[action][name].items())) for name in SPLITS}
+            for action in sorted(table, key=order.index)}
+
+
+def format_subjects(table: Dict[str, Any], classes: Sequence[str],
+                    unsupported: Dict[str, str]) -> str:
+    """Return the subject table: per action and split, 'subject (recordings, seconds)'."""
+    lines = [f"{'action':<26}{'split':<6}subjects (recordings, seconds)"]
+    for action, splits in table.items():
+        status = ('' if action in classes or action == action_labels.OTHER
+                  else f' [no class: {unsupported.get(action, "?")}]')
+        for name in SPLITS:
+            cells = ', '.join(f"{subject} ({v['recordings']}, {v['seconds']:.0f} s)"
+                              for subject, v in splits[name].items()) or '-'
+            lines.append(f"{action if name == 'train' else '':<26}{name:<6}{cells}"
+                         + (status if name == 'train' else ''))
+    return '\n'.join(lines)
 
 
 def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
@@ -312,10 +355,11 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
     if fps is not None and abs(ckpt.fps - fps) > 1e-6:
         raise ValueError(f'{ckpt.path}: a model at {ckpt.fps} Hz; the recordings are at '
                          f'{fps} Hz (set data.fps)')
-    class_names, classes, split = split_corpus(recordings, config)
+    class_names, classes, split, unsupported = split_corpus(recordings)
     if len(class_names) < 2:
-        raise ValueError(f'only {len(class_names)} classes have {config.min_recordings} '
-                         'recordings outside the test split; lower min_recordings')
+        raise ValueError(f'only {len(class_names)} classes have a training and a validation '
+                         'recording; put subjects of more classes in data.val_subjects '
+                         '(every subject outside val_subjects and test_subjects trains)')
     feats, window_classes = {}, {}
     for name in SPLITS:
         used = [i for i in range(len(recordings)) if split[i] == name and classes[i] >= -1]
@@ -375,8 +419,8 @@ def run(checkpoint_path, config: ClassifierTrainConfig = ClassifierTrainConfig()
               'recordings': {name: {'known': int(((split == name) & (classes >= 0)).sum()),
                                     'other': int(((split == name) & (classes == -1)).sum())}
                              for name in SPLITS},
-              'unsupported': sorted({recordings[i].action for i in range(len(recordings))
-                                     if classes[i] == -2}),
+              'unsupported': unsupported,
+              'subjects': subject_table(recordings, split, fps or ckpt.fps),
               'test_recordings': [recordings[i].name for i in range(len(recordings))
                                   if split[i] == 'test' and classes[i] >= -1]}
     for name in SPLITS:
@@ -421,6 +465,7 @@ def format_table(result: Dict[str, Any]) -> str:
              f"history {history:g} s ({result['config'].get('history_pool', 'mean')}); "
              f"input mean {result['config'].get('input_mean', 'trial')}"
              f" {result['config'].get('recent_mean_s', 0.0):g} s",
+             format_subjects(result['subjects'], classes, result['unsupported']),
              f"{'split':<5} {'class':<18}{'windows':>8}{'accuracy':>9}{'unknown':>8}"
              f"{'ECE':>7}"]
     for name in ('val', 'test'):

@@ -53,6 +53,7 @@ class LabelledRecording:
     encoder_split: str       # the temporal encoders' split it is in ('train', 'val', 'test')
     positions_m: np.ndarray  # (F, 24, 3) float32, normalised
     mean_pose_m: np.ndarray  # (24, 3) float32, the subtracted mean pose
+    subject: str = ''        # the CMU subject ('07'); '' for the exp-map files (none given)
 
     @property
     def action(self) -> str:
@@ -68,7 +69,7 @@ class LabelledRecording:
 def _from_dataset(recording: NormalizedRecording) -> LabelledRecording:
     return LabelledRecording(recording.name, labels.class_index(recording.action),
                              recording.split, np.asarray(recording.positions_m),
-                             np.asarray(recording.mean_pose_m))
+                             np.asarray(recording.mean_pose_m), recording.subject)
 
 
 def read_expmap_recordings(folder: Path, fps: float) -> List[LabelledRecording]:
