@@ -237,6 +237,32 @@ def run(ckpt, split: str, filter_config: LabelFilterConfig, segment_s: float,
     return result
 
 
+def choose(result: Dict, max_changes_per_10s: float = 1.0, min_other_unknown: float = 0.8,
+           max_accuracy_loss: float = 0.05) -> Optional[Dict]:
+    """
+    Return the sweep entry the rule of docs/studies/label_subjects.md picks, or None.
+
+    Eligible: smoothed at most `max_changes_per_10s`, the 'other' clips unknown at
+    least `min_other_unknown` of their time, accuracy at least the run's own setting's
+    less `max_accuracy_loss`; the most recognised changes within 0.5 s, then the most
+    changes within 0.5 s, then accuracy.  None unless it follows more (recognised,
+    then all) changes within 0.5 s than the run's own setting.
+    """
+    base = result['summary']['smoothed']
+
+    def key(v):
+        return (v['recognised_within_0.5s'], v['within_0.5s'], v['accuracy'])
+
+    eligible = [e for e in result['sweep']
+                if e['summary']['smoothed']['changes_per_10s'] <= max_changes_per_10s
+                and e['summary']['smoothed']['other_unknown'] >= min_other_unknown
+                and e['summary']['smoothed']['accuracy'] >= base['accuracy'] - max_accuracy_loss]
+    if not eligible:
+        return None
+    best = max(eligible, key=lambda e: key(e['summary']['smoothed']))
+    return best if key(best['summary']['smoothed'])[:2] > key(base)[:2] else None
+
+
 def summarise(singles: List[Dict], pairs: List[Dict], unknown_label: str = 'unknown') -> Dict:
     """Return changes per 10 s, accuracy, 'other' published unknown and change delays."""
     out = {}
@@ -315,6 +341,14 @@ def format_table(result: Dict) -> str:
                          f"{v['median_delay_s']:6.2f} recognised "
                          f"{v['recognised_within_0.5s']}/{v['recognised_pairs']} "
                          f"{100 * v['other_unknown']:.1f}%")
+        chosen = choose(result)
+        lines.append('the rule (docs/studies/label_subjects.md) picks: ' + (
+            'the defaults (none follows more changes within 0.5 s)' if chosen is None else
+            f"unknown_target {chosen['unknown_target']} (threshold "
+            f"{chosen['unknown_threshold']:.3f}), switch_rate_hz "
+            f"{chosen['filter']['switch_rate_hz']:g}, evidence_interval_s "
+            f"{chosen['filter']['evidence_interval_s']:g}, hysteresis "
+            f"{chosen['filter']['hysteresis']:g}"))
     return '\n'.join(lines)
 
 
@@ -357,6 +391,7 @@ def main(argv=None) -> int:
                  max_seconds=args.max_seconds, sweep=sweep,
                  sweep_unknown_targets=args.sweep_unknown_targets)
     result['checkpoint'] = args.checkpoint
+    result['chosen'] = choose(result) if sweep else None
     print(format_table(result))
     if args.json:
         write_json(args.json, result)

@@ -451,22 +451,35 @@ def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):
 
 
 def test_the_command_on_the_shared_data(tiny_checkpoint, tmp_path):
-    """`motionte classifier` as the docs show it, with fewer epochs and windows."""
+    """`motionte classifier` as the docs show it (its data and split), fewer epochs and windows."""
     root = Path(os.environ.get('MOTIONTE_DATA')
                 or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
     if not (root / 'cmu' / 'INDEX.tsv').is_file():
         pytest.skip(f'no shared data at {root}')
     from motionte_ros import cli
+    import yaml
+    shipped = yaml.safe_load((Path(__file__).resolve().parents[1] / 'config'
+                              / 'classifier.yaml').read_text())
     yaml_path = tmp_path / 'classifier.yaml'
-    yaml_path.write_text('epochs: 2\ntrain_stride_frames: 20\neval_stride_frames: 20\n'
-                         'num_threads: 1\n')
+    yaml_path.write_text(yaml.safe_dump({**shipped, 'epochs': 2, 'train_stride_frames': 20,
+                                         'eval_stride_frames': 20, 'num_threads': 1}))
     out, report = tmp_path / 'c.pt', tmp_path / 'c.json'
     assert cli.main(['classifier', '--checkpoint', str(tiny_checkpoint), '--config',
                      str(yaml_path), '--output', str(out), '--json', str(report)]) == 0
     result = json.loads(report.read_text())
-    assert 'unknown' not in result['classes'] and len(result['classes']) >= 5
+    assert 'unknown' not in result['classes']
+    assert {'walking', 'running', 'jumping', 'dancing'} <= set(result['classes'])
     assert result['test']['other_windows'] > 0 and math.isfinite(result['temperature'])
     assert checkpoint.load(out).class_names == tuple(result['classes'])
+    # Every subject in one split: the configured ones validate and test, the others train.
+    data = shipped['data']
+    for action, splits in result['subjects'].items():
+        people = {name: set(splits[name]) - {ac.EXPMAP_SUBJECT} for name in splits}
+        assert people['val'] <= set(data['val_subjects']), action
+        assert people['test'] <= set(data['test_subjects']), action
+        assert not people['train'] & set(data['val_subjects'] + data['test_subjects']), action
+    assert set(result['subjects']['dancing']['val']) == {'94'}
+    assert result['unsupported']['cartwheel'] == 'no validation recording'
 
 
 def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tmp_path,
@@ -487,8 +500,16 @@ def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tm
     recs = [(r.name, r.action if r.label >= 0 else 'unknown', r.positions_m + r.mean_pose_m)
             for r in _corpus() if r.encoder_split == 'test' and r.label in (-1, 0, 1)]
     monkeypatch.setattr(bench, 'load', lambda split, c, data=None: (recs, FPS))
-    result = bench.run(ckpt, 'test', bench.LabelFilterConfig(), segment_s=2.0)
+    result = bench.run(ckpt, 'test', bench.LabelFilterConfig(), segment_s=2.0,
+                       sweep=[bench.LabelFilterConfig(), bench.LabelFilterConfig(20, 0.02, 2)],
+                       sweep_unknown_targets=[0.5, 0.9])
     assert [s['name'] for s in result['singles']] == [r[0] for r in recs]
+    # The swept thresholds turn those shares of the 'other' frames unknown (raw).
+    assert [e['unknown_target'] for e in result['sweep']] == [0.5, 0.5, 0.9, 0.9]
+    low, high = result['sweep'][0], result['sweep'][2]
+    assert low['unknown_threshold'] < high['unknown_threshold']
+    assert (low['summary']['raw']['other_unknown'] == pytest.approx(0.5, abs=0.05)
+            and high['summary']['raw']['other_unknown'] == pytest.approx(0.9, abs=0.05))
     assert len(result['pairs']) == 2  # walking -> running and back
     for kind in ('raw', 'smoothed'):
         summary = result['summary'][kind]
@@ -497,3 +518,27 @@ def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tm
     assert (result['summary']['smoothed']['changes_per_10s']
             <= result['summary']['raw']['changes_per_10s'])
     assert 'smoothed' in bench.format_table(result)
+    assert 'the rule (docs/studies/label_subjects.md) picks' in bench.format_table(result)
+
+
+def test_the_label_rule_picks_by_recognised_changes_within_eligible_settings():
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_labels.py'
+    spec = importlib.util.spec_from_file_location('bench_labels', path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+
+    def entry(changes, other, accuracy, recognised, within):
+        return {'summary': {'smoothed': {
+            'changes_per_10s': changes, 'other_unknown': other, 'accuracy': accuracy,
+            'recognised_within_0.5s': recognised, 'within_0.5s': within}}}
+
+    base = entry(0.5, 0.9, 0.70, 1, 2)['summary']
+    sweep = [entry(1.2, 0.9, 0.70, 5, 9),   # too many changes
+             entry(0.8, 0.7, 0.70, 4, 9),   # 'other' too seldom unknown
+             entry(0.8, 0.9, 0.60, 4, 9),   # accuracy 10 points less
+             entry(0.9, 0.9, 0.68, 2, 3),   # eligible, follows more
+             entry(0.9, 0.9, 0.72, 1, 2)]   # eligible, as many as the defaults
+    assert bench.choose({'summary': base, 'sweep': sweep}) is sweep[3]
+    # Nothing that follows more than the run's own setting: the defaults stay.
+    assert bench.choose({'summary': base, 'sweep': sweep[:3] + sweep[4:]}) is None
