@@ -37,7 +37,7 @@ import torch
 FPS = 60.0
 
 
-def _recording(name, label, freq_hz, seed, split='train', frames=240):
+def _recording(name, label, freq_hz, seed, split='train', frames=240, subject='t0'):
     """Return a synthetic normalised recording whose joints swing at its class's frequency."""
     style = np.random.default_rng(100 + label)
     t_s = np.arange(frames)[:, None, None] / FPS
@@ -49,17 +49,27 @@ def _recording(name, label, freq_hz, seed, split='train', frames=240):
     motion += 0.01 * rng.normal(size=motion.shape).astype(np.float32)
     motion[:, 0] = 0.0
     return corpus.LabelledRecording(name, label, split, motion - motion.mean(axis=0),
-                                    skeleton.rest_pose_m().astype(np.float32))
+                                    skeleton.rest_pose_m().astype(np.float32), subject)
 
 
 def _corpus():
+    """
+    Return recordings of training subjects t0-t2, validation subject v, test subject x.
+
+    Split as the dataset splits subjects; the exp-map-like files (no subject) by folder.
+    """
     recs = []
     for label, freq in ((0, 0.5), (1, 1.5), (3, 3.0)):
-        recs += [_recording(f'c{label}_{i}', label, freq, 10 * label + i) for i in range(4)]
-        recs.append(_recording(f'c{label}_test', label, freq, 99 + label, 'test'))
-    recs.append(_recording('lonely', 4, 2.2, 7))  # one recording: not supported
-    recs += [_recording(f'other{i}', -1, 5.0 + i, 50 + i) for i in range(4)]
-    recs.append(_recording('other_test', -1, 6.5, 60, 'test'))
+        recs += [_recording(f'c{label}_{i}', label, freq, 10 * label + i, subject=f't{i}')
+                 for i in range(3)]
+        recs.append(_recording(f'c{label}_val', label, freq, 10 * label + 3, 'val', subject='v'))
+        recs.append(_recording(f'c{label}_test', label, freq, 99 + label, 'test', subject='x'))
+    recs.append(_recording('lonely', 4, 2.2, 7))  # cartwheel: no validation recording
+    recs.append(_recording('expmap/train/walking_9', 0, 0.5, 8, subject=''))
+    recs.append(_recording('expmap/test/basketball_1', 5, 4.0, 9, 'test', subject=''))
+    recs += [_recording(f'other{i}', -1, 5.0 + i, 50 + i, subject=f't{i}') for i in range(3)]
+    recs.append(_recording('other_val', -1, 8.0, 53, 'val', subject='v'))
+    recs.append(_recording('other_test', -1, 6.5, 60, 'test', subject='x'))
     return recs
 
 
@@ -79,16 +89,59 @@ def test_ece_temperature_threshold_and_decision_by_hand():
     assert decide(probs, 0.5).tolist() == [0, 3]  # 3: unknown
 
 
-def test_split_keeps_the_test_split_out_and_validates_every_class():
+def test_split_is_by_subject_and_a_class_needs_training_and_validation():
     recs = _corpus()
-    names, classes, split = ac.split_corpus(recs, ac.ClassifierTrainConfig())
-    assert names == ('walking', 'running', 'dancing')  # cartwheel has one recording
+    names, classes, split, unsupported = ac.split_corpus(recs)
+    assert names == ('walking', 'running', 'dancing')
+    # A class without a validation (cartwheel) or a training recording (basketball) is none.
+    assert unsupported == {'cartwheel': 'no validation recording',
+                           'basketball': 'no training recording'}
     by_name = {r.name: (c, s) for r, c, s in zip(recs, classes, split)}
     assert by_name['lonely'][0] == -2 and by_name['other_test'] == (-1, 'test')
+    # Each subject is in its dataset split, in one split only; the exp-map files by folder.
+    assert {r.subject: s for r, s in zip(recs, split) if r.subject} == {
+        't0': 'train', 't1': 'train', 't2': 'train', 'v': 'val', 'x': 'test'}
+    assert by_name['expmap/train/walking_9'] == (0, 'train')
+    assert by_name['expmap/test/basketball_1'] == (-2, 'val')
     for k in range(3):
-        used = {s for c, s in zip(classes, split) if c == k}
-        assert used == {'train', 'val', 'test'}
+        assert {s for c, s in zip(classes, split) if c == k} == {'train', 'val', 'test'}
     assert {s for c, s in zip(classes, split) if c == -1} == {'train', 'val', 'test'}
+    # The per-class table: who trains, validates and tests, with recordings and seconds.
+    table = ac.subject_table(recs, split, FPS)
+    assert list(table) == ['walking', 'running', 'dancing', 'cartwheel', 'basketball', 'other']
+    assert table['walking'] == {
+        'train': {'expmap': {'recordings': 1, 'seconds': 4.0},
+                  't0': {'recordings': 1, 'seconds': 4.0}, 't1': {'recordings': 1, 'seconds': 4.0},
+                  't2': {'recordings': 1, 'seconds': 4.0}},
+        'val': {'v': {'recordings': 1, 'seconds': 4.0}},
+        'test': {'x': {'recordings': 1, 'seconds': 4.0}}}
+    assert table['basketball'] == {'train': {}, 'test': {},
+                                   'val': {'expmap': {'recordings': 1, 'seconds': 4.0}}}
+    text = ac.format_subjects(table, names, unsupported)
+    assert 'v (1, 4 s)' in text and 'no class: no training recording' in text
+
+
+def test_no_recording_of_a_validation_subject_trains(tiny_checkpoint, tmp_path):
+    """Other motion for the validation subject: the same network, another calibration."""
+    config = ac.ClassifierTrainConfig(epochs=3, train_stride_frames=8, eval_stride_frames=8,
+                                      num_threads=1)
+    # Three walks of the validation subject: a split by share of recordings trains one.
+    more = [_recording(f'c0_val{i}', 0, 0.5, 80 + i, 'val', subject='v') for i in (2, 3)]
+    results, weights = [], []
+    for shift in (0.0, 0.3):
+        recs = [dataclasses.replace(r, positions_m=r.positions_m + np.float32(shift))
+                if r.subject == 'v' else r for r in _corpus() + more]
+        out = tmp_path / f'v{shift}.pt'
+        results.append(ac.run(tiny_checkpoint, config, output=out, recordings=recs, fps=FPS))
+        weights.append(checkpoint.load(out).classifier.state_dict())
+    for key in weights[0]:
+        torch.testing.assert_close(weights[0][key], weights[1][key])
+    assert results[0]['val']['per_class'] != results[1]['val']['per_class']
+    subjects = results[0]['subjects']
+    for action, splits in subjects.items():
+        assert not set(splits['train']) & set(splits['val']) - {ac.EXPMAP_SUBJECT}, action
+    assert results[0]['unsupported'] == {'cartwheel': 'no validation recording',
+                                         'basketball': 'no training recording'}
 
 
 def test_classifier_is_calibrated_and_written_into_a_self_describing_checkpoint(
@@ -297,7 +350,7 @@ def test_the_classifier_reads_the_same_input_in_training_and_in_the_predictor(
         assert clf.config.recent_mean_s == 0.3
         taken = recent_mean_poses(rec.positions_m, FPS, 0.3)[ends]
     else:
-        _, classes, split = ac.split_corpus(recs, config)
+        _, classes, split, _ = ac.split_corpus(recs)
         train = [r for r, s, c in zip(recs, split, classes) if s == 'train' and c >= -1]
         if input_mean == 'fixed':  # the training recordings' mean pose (unsupported class not)
             fixed = np.mean([r.mean_pose_m for r in train], axis=0)
@@ -390,7 +443,7 @@ def test_yaw_copies_turn_poses_and_mean_pose_together_about_z(tiny_checkpoint, t
 
 def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):
     recs = [_recording('a', 0, 0.5, 1), _recording('b', 1, 1.5, 2)]
-    with pytest.raises(ValueError, match='min_recordings'):
+    with pytest.raises(ValueError, match='val_subjects'):
         ac.run(tiny_checkpoint, ac.ClassifierTrainConfig(num_threads=1), recordings=recs,
                fps=FPS)
     with pytest.raises(ValueError, match='unknown_target'):
@@ -398,22 +451,35 @@ def test_too_few_recordings_is_a_clear_error(tiny_checkpoint):
 
 
 def test_the_command_on_the_shared_data(tiny_checkpoint, tmp_path):
-    """`motionte classifier` as the docs show it, with fewer epochs and windows."""
+    """`motionte classifier` as the docs show it (its data and split), fewer epochs and windows."""
     root = Path(os.environ.get('MOTIONTE_DATA')
                 or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
     if not (root / 'cmu' / 'INDEX.tsv').is_file():
         pytest.skip(f'no shared data at {root}')
     from motionte_ros import cli
+    import yaml
+    shipped = yaml.safe_load((Path(__file__).resolve().parents[1] / 'config'
+                              / 'classifier.yaml').read_text())
     yaml_path = tmp_path / 'classifier.yaml'
-    yaml_path.write_text('epochs: 2\ntrain_stride_frames: 20\neval_stride_frames: 20\n'
-                         'num_threads: 1\n')
+    yaml_path.write_text(yaml.safe_dump({**shipped, 'epochs': 2, 'train_stride_frames': 20,
+                                         'eval_stride_frames': 20, 'num_threads': 1}))
     out, report = tmp_path / 'c.pt', tmp_path / 'c.json'
     assert cli.main(['classifier', '--checkpoint', str(tiny_checkpoint), '--config',
                      str(yaml_path), '--output', str(out), '--json', str(report)]) == 0
     result = json.loads(report.read_text())
-    assert 'unknown' not in result['classes'] and len(result['classes']) >= 5
+    assert 'unknown' not in result['classes']
+    assert {'walking', 'running', 'jumping', 'dancing'} <= set(result['classes'])
     assert result['test']['other_windows'] > 0 and math.isfinite(result['temperature'])
     assert checkpoint.load(out).class_names == tuple(result['classes'])
+    # Every subject in one split: the configured ones validate and test, the others train.
+    data = shipped['data']
+    for action, splits in result['subjects'].items():
+        people = {name: set(splits[name]) - {ac.EXPMAP_SUBJECT} for name in splits}
+        assert people['val'] <= set(data['val_subjects']), action
+        assert people['test'] <= set(data['test_subjects']), action
+        assert not people['train'] & set(data['val_subjects'] + data['test_subjects']), action
+    assert set(result['subjects']['dancing']['val']) == {'94'}
+    assert result['unsupported']['cartwheel'] == 'no validation recording'
 
 
 def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tmp_path,
@@ -434,8 +500,16 @@ def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tm
     recs = [(r.name, r.action if r.label >= 0 else 'unknown', r.positions_m + r.mean_pose_m)
             for r in _corpus() if r.encoder_split == 'test' and r.label in (-1, 0, 1)]
     monkeypatch.setattr(bench, 'load', lambda split, c, data=None: (recs, FPS))
-    result = bench.run(ckpt, 'test', bench.LabelFilterConfig(), segment_s=2.0)
+    result = bench.run(ckpt, 'test', bench.LabelFilterConfig(), segment_s=2.0,
+                       sweep=[bench.LabelFilterConfig(), bench.LabelFilterConfig(20, 0.02, 2)],
+                       sweep_unknown_targets=[0.5, 0.9])
     assert [s['name'] for s in result['singles']] == [r[0] for r in recs]
+    # The swept thresholds turn those shares of the 'other' frames unknown (raw).
+    assert [e['unknown_target'] for e in result['sweep']] == [0.5, 0.5, 0.9, 0.9]
+    low, high = result['sweep'][0], result['sweep'][2]
+    assert low['unknown_threshold'] < high['unknown_threshold']
+    assert (low['summary']['raw']['other_unknown'] == pytest.approx(0.5, abs=0.05)
+            and high['summary']['raw']['other_unknown'] == pytest.approx(0.9, abs=0.05))
     assert len(result['pairs']) == 2  # walking -> running and back
     for kind in ('raw', 'smoothed'):
         summary = result['summary'][kind]
@@ -444,3 +518,27 @@ def test_label_benchmark_replays_recordings_raw_and_smoothed(tiny_checkpoint, tm
     assert (result['summary']['smoothed']['changes_per_10s']
             <= result['summary']['raw']['changes_per_10s'])
     assert 'smoothed' in bench.format_table(result)
+    assert 'the rule (docs/studies/label_subjects.md) picks' in bench.format_table(result)
+
+
+def test_the_label_rule_picks_by_recognised_changes_within_eligible_settings():
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / 'bench' / 'bench_labels.py'
+    spec = importlib.util.spec_from_file_location('bench_labels', path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+
+    def entry(changes, other, accuracy, recognised, within):
+        return {'summary': {'smoothed': {
+            'changes_per_10s': changes, 'other_unknown': other, 'accuracy': accuracy,
+            'recognised_within_0.5s': recognised, 'within_0.5s': within}}}
+
+    base = entry(0.5, 0.9, 0.70, 1, 2)['summary']
+    sweep = [entry(1.2, 0.9, 0.70, 5, 9),   # too many changes
+             entry(0.8, 0.7, 0.70, 4, 9),   # 'other' too seldom unknown
+             entry(0.8, 0.9, 0.60, 4, 9),   # accuracy 10 points less
+             entry(0.9, 0.9, 0.68, 2, 3),   # eligible, follows more
+             entry(0.9, 0.9, 0.72, 1, 2)]   # eligible, as many as the defaults
+    assert bench.choose({'summary': base, 'sweep': sweep}) is sweep[3]
+    # Nothing that follows more than the run's own setting: the defaults stay.
+    assert bench.choose({'summary': base, 'sweep': sweep[:3] + sweep[4:]}) is None
