@@ -24,12 +24,12 @@ Each is scored against the observed pose at stamp + horizon (linearly
 between the recording's frames, the joints valid at both), as MPJPE in the
 fixed frame (global, pelvis included), mm, after the first `--skip-s` (2 s)
 of each body.  Sets: the encoder dataset's split (`--split`, 60 Hz, standard
-joints) and the Kinect v2 tracker recordings (`--kinect`, 30 Hz, their own
-time stamps; a private reader of the documented CSV layout: camera frame
-x left, y up, z forward turned to Z up, Kinect v2 joints mapped onto the
-standard 24-joint body as `KINECT_V2_MAPPING` states; not-tracked joints
-missing, inferred ones kept).  Each (learning rate, memory) of the grid is one
-replay; `--weights-clip` prints the weights over time of one Kinect clip.
+joints) and the Kinect v2 tracker recordings (`--kinect`, 30 Hz; read by the
+package's reader, data/readers.read_recording: the kinect_v2 preset onto the
+standard body, Z up; not-tracked joints missing, inferred ones kept at
+confidence 0.5; stamped as tools/replay publishes them, gap frames left
+out).  Each (learning rate, memory) of the grid is one replay;
+`--weights-clip` prints the weights over time of one Kinect clip.
 
     . .venv/env.sh && python bench/bench_blend.py --split val \\
         --learning-rates 4 8 16 --memories-s 0.25 0.5 1 --json out/bench_blend_val.json
@@ -45,29 +45,17 @@ from typing import Dict, List, Sequence, Tuple
 from motionte_ros import cpu
 from motionte_ros.body import skeleton
 from motionte_ros.config import write_json
+from motionte_ros.data import readers
 from motionte_ros.data.dataset import add_data_arguments, data_arguments
 from motionte_ros.metrics import horizon_frame, HORIZONS_MS
 from motionte_ros.models import checkpoint
 from motionte_ros.online import trackers
 from motionte_ros.online.blend import BlendConfig, EXPERTS
 from motionte_ros.online.predictor import NS_PER_S, Predictor, PredictorConfig
+from motionte_ros.tools.replay import source_from_recording
 import numpy as np
 
 T0_NS = 1_700_000_000_000_000_000
-TICK_NS = 100  # Kinect RelativeTime ticks
-KINECT_V2_JOINTS = (
-    'SpineBase', 'SpineMid', 'Neck', 'Head', 'ShoulderLeft', 'ElbowLeft', 'WristLeft',
-    'HandLeft', 'ShoulderRight', 'ElbowRight', 'WristRight', 'HandRight', 'HipLeft',
-    'KneeLeft', 'AnkleLeft', 'FootLeft', 'HipRight', 'KneeRight', 'AnkleRight', 'FootRight',
-    'SpineShoulder', 'HandTipLeft', 'ThumbLeft', 'HandTipRight', 'ThumbRight')
-# The standard joints (skeleton.JOINT_NAMES order) from Kinect v2 joints ('a+b' averages):
-# the azure_kinect preset's choices, with the collars between SpineShoulder and the shoulder.
-KINECT_V2_MAPPING: Tuple[str, ...] = (
-    'SpineBase', 'HipLeft', 'HipRight', 'SpineMid', 'KneeLeft', 'KneeRight',
-    'SpineMid+SpineShoulder', 'AnkleLeft', 'AnkleRight', 'SpineShoulder', 'FootLeft',
-    'FootRight', 'Neck', 'SpineShoulder+ShoulderLeft', 'SpineShoulder+ShoulderRight', 'Head',
-    'ShoulderLeft', 'ShoulderRight', 'ElbowLeft', 'ElbowRight', 'WristLeft', 'WristRight',
-    'HandLeft', 'HandRight')
 SERIES = EXPERTS + ('blend',)
 
 
@@ -82,17 +70,18 @@ class Recording:
     joint_names: Tuple[str, ...]
 
 
-def read_kinect_v2_csv(path) -> Recording:
-    """Read a Kinect v2 CSV (ticks, 25 x (x, y, z, state)); turn the camera frame to Z up."""
-    rows = [line.rstrip().rstrip(',').split(',') for line in Path(path).read_text().splitlines()
-            if line.strip()]
-    values = np.array([[float(v) for v in row[:1 + 4 * 25]] for row in rows])
-    ticks = values[:, 0].astype(np.int64)
-    joints = values[:, 1:].reshape(len(values), 25, 4)
-    camera = joints[..., :3]  # x left, y up, z forward
-    upright = np.stack([camera[..., 2], camera[..., 0], camera[..., 1]], axis=-1)
-    return Recording(Path(path).stem, T0_NS + (ticks - ticks[0]) * TICK_NS, upright,
-                     (joints[..., 3] > 0).astype(np.float64), KINECT_V2_JOINTS)
+def tracker_recording(path) -> Recording:
+    """
+    Read a tracker recording (e.g. a Kinect v2 CSV) with the package's reader, as replayed.
+
+    data/readers.read_recording maps it onto the standard body (Z up, the
+    tracker's preset, its confidences); tools/replay.source_from_recording
+    gives the stamps the replay publishes (the recording's rate, gap frames
+    left out).
+    """
+    source = source_from_recording(readers.read_recording(path), 'b', 'world')
+    return Recording(Path(path).stem, T0_NS + source.times_ns, source.positions_m,
+                     source.confidence, source.joint_names)
 
 
 def split_recordings(split: str, data: Dict) -> Tuple[List[Recording], float]:
@@ -267,14 +256,13 @@ def main(argv=None) -> int:
         recs, _ = split_recordings(args.split, data_arguments({}, args))
         sets[f'split {args.split}'] = recs[:args.max_recordings or None]
     if args.kinect:
-        sets['kinect_v2'] = [read_kinect_v2_csv(p) for p in sorted(Path(args.kinect).glob(
+        sets['kinect_v2'] = [tracker_recording(p) for p in sorted(Path(args.kinect).glob(
             '*.csv'))]
     result = {'checkpoint': args.checkpoint, 'horizons_ms': list(HORIZONS_MS),
               'skip_s': args.skip_s, 'runs': []}
     streams = {}
     for set_name, recs in sets.items():
-        spec = ('standard',) if set_name.startswith('split') else KINECT_V2_MAPPING
-        config = PredictorConfig(classify=False, joint_mapping=spec, blend=True)
+        config = PredictorConfig(classify=False, blend=True)
         ks = [min(horizon_frame(h, ckpt.fps), ckpt.output_frames) - 1 for h in HORIZONS_MS]
         streams[set_name] = [stream(ckpt, rec, config, ks) for rec in recs]
     for eta in args.learning_rates:
