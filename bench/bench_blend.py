@@ -211,7 +211,19 @@ def score(streams, recordings: Sequence[Recording], blend: BlendConfig, ks: Sequ
                                      w))
     means = {name: (total[name] / np.maximum(counts, 1)).round(2).tolist() for name in SERIES}
     return {'mean_mm': means, 'forecasts_scored': counts.astype(int).tolist(),
-            'per_recording_mm': per, '_weights': weights}
+            'per_recording_mm': per, 'per_body': per_body(per), '_weights': weights}
+
+
+def per_body(per: Dict[str, Dict[str, List[float]]], tolerance: float = 1.05) -> Dict:
+    """Return each body's blend over its better simple forecast per horizon, and the worst."""
+    ratios = {name: (np.array(p['blend']) / np.maximum(np.minimum(
+        p['zero_velocity'], p['constant_velocity']), 1e-9)).round(4).tolist()
+        for name, p in per.items()}
+    worst = max(ratios, key=lambda name: max(ratios[name]), default=None)
+    return {'blend_over_best_simple': ratios,
+            'worst': None if worst is None else [worst, max(ratios[worst])],
+            f'bodies_over_{tolerance:g}': sorted(n for n, r in ratios.items()
+                                                 if max(r) > tolerance)}
 
 
 def verdict(means: Dict[str, List[float]]) -> Dict[str, List[float]]:
@@ -277,6 +289,12 @@ def main(argv=None) -> int:
                 run['sets'][set_name] = out
                 print_table(f'{set_name} (eta {eta:g}, memory {memory_s:g} s, '
                             f'{len(recs)} recordings)', out['mean_mm'], HORIZONS_MS)
+                body = out['per_body']
+                over = body['bodies_over_1.05']
+                print(f'per body: worst blend / better simple {body["worst"][1]:.3f} '
+                      f'({body["worst"][0]}); {len(over)} of {len(body["blend_over_best_simple"])}'
+                      f' bodies over 1.05 at some horizon' + (f': {", ".join(over)}' if over
+                                                              else ''))
                 if args.weights_clip in weights:
                     rows = weights[args.weights_clip][::15]
                     run['weights_clip'] = {

@@ -21,8 +21,8 @@
     uncertainty_samples: 0        # Monte-Carlo dropout passes; 0 = off, else >= 2
     adapt_uncertainty: true       # each body's std follows its own forecasts' errors
     blend: true                   # model / zero / constant velocity by each body's own errors
-    blend_learning_rate: 4.0      # weights ~ exp(-this * error / experts' mean error)
-    blend_memory_s: 0.5           # time constant of the experts' recent errors, s
+    blend_learning_rate: 1.0      # per score, weights x exp(-this * error / experts' mean)
+    blend_memory_s: 1.0           # time constant of the share every expert keeps, s
     max_bodies: 10
     stale_timeout_s: 1.0
     max_gap_s: 0.5                # a longer gap resets the body's buffer

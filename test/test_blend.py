@@ -98,20 +98,36 @@ def test_the_blend_leaves_a_wrong_model_within_a_second_and_comes_back_when_it_i
     assert _first(times, (times >= 3.0) & (weights[:, model, near] < 0.05)) - 3.0 < 1.0
 
 
-def test_a_longer_memory_or_a_lower_rate_moves_more_slowly():
-    bias = lambda t: 0.2 if t >= 2.0 else 0.0  # noqa: E731
-    leave = {}
+def test_a_wrong_model_keeps_its_share_and_is_back_sooner():
+    # Fixed share: however wrong the model, it keeps about share / 3 of the weight, so
+    # it is back within 0.7 s of being right again 83 ms ahead (Hedge on the discounted
+    # mean loss took it to 1e-3 and back in 0.92 s).
+    blend = ExpertBlend(BlendConfig(), K, PERIOD_NS, J)
+    bias = lambda t: 0.6 if 3.0 <= t < 6.0 else 0.0  # noqa: E731
+    times, weights = _stream(blend, 9.0, bias)
+    model, near = EXPERTS.index('model'), 4
+    floor = blend.share / len(EXPERTS)
+    assert np.all(weights[(times >= 3.0) & (times < 6.0), model] > 0.9 * floor)
+    assert weights[(times >= 4.0) & (times < 6.0), model, near].max() < 1.5 * floor
+    back = _first(times, (times >= 6.0) & (weights[:, model, near] > 0.5))
+    assert back - 6.0 < 0.7, back
+
+
+def test_a_lower_rate_leaves_more_slowly_and_a_longer_memory_comes_back_more_slowly():
+    bias = lambda t: 0.2 if 2.0 <= t < 4.0 else 0.0  # noqa: E731
+    leave, back = {}, {}
     for name, config in (('default', BlendConfig()),
-                         ('long memory', BlendConfig(memory_s=3.0)),
-                         ('low rate', BlendConfig(learning_rate=1.0))):
-        times, weights = _stream(ExpertBlend(config, K, PERIOD_NS, J), 5.0, bias)
+                         ('long memory', BlendConfig(memory_s=4.0)),
+                         ('low rate', BlendConfig(learning_rate=0.25))):
+        times, weights = _stream(ExpertBlend(config, K, PERIOD_NS, J), 7.0, bias)
         leave[name] = _first(times, (times >= 2.0) & (weights[:, 0, 4] < 0.2))
-    assert leave['default'] < leave['long memory']
+        back[name] = _first(times, (times >= 4.0) & (weights[:, 0, 4] > 0.5))
     assert leave['default'] < leave['low rate']
-    # learning_rate 0: equal weights whatever the errors.
-    times, weights = _stream(ExpertBlend(BlendConfig(learning_rate=0.0), K, PERIOD_NS, J),
-                             3.0, bias)
-    np.testing.assert_allclose(weights[-1], 1.0 / len(EXPERTS), rtol=1e-6)
+    assert back['default'] < back['long memory']
+    # learning_rate 0: the share alone, which takes the weights to equal ones.
+    blend = ExpertBlend(BlendConfig(learning_rate=0.0), K, PERIOD_NS, J)
+    times, weights = _stream(blend, 6.0, bias)
+    np.testing.assert_allclose(weights[-1], 1.0 / len(EXPERTS), atol=0.01)
 
 
 @pytest.mark.parametrize('field, value', [('learning_rate', -1.0), ('learning_rate', np.nan),
@@ -174,3 +190,4 @@ def test_a_reset_restarts_the_bodys_blend(loaded):
     # A gap longer than max_gap_s resets the body: the model alone again.
     after = _feed_walk(predictor, 0.5, start_s=4.0)
     np.testing.assert_array_equal(after[0][1].blend.weights[0], 1.0)
+

@@ -24,20 +24,26 @@ read at its own lag (the nearest horizon frame), giving each expert's mean
 per-joint position error (MPJPE, pelvis included) at that horizon.  Each
 score's loss is the expert's error over the three experts' mean error in it,
 l_e in [0, 3]: dimensionless and bounded, so one learning rate serves
-horizons whose errors differ tenfold and one bad moment weighs no more than
-three times an average one.  Per horizon frame k the exponentially weighted
-mean of those losses, memory_s long, is each expert's recent loss L_e,k; the
-published forecast at k is the experts' forecasts weighted by
+horizons whose errors differ tenfold.  Per horizon frame k the weights are
+updated at each score by fixed share (Herbster and Warmuth 1998), exponential
+weights that keep a share for every expert:
 
-    w_e,k  proportional to  exp(-learning_rate * L_e,k),
+    w_e,k  <-  w_e,k * exp(-learning_rate * l_e) / sum,
+    w_e,k  <-  (1 - share) * w_e,k + share / 3,   share = 1 - exp(-interval / memory_s),
 
-exponential weights (Hedge, Freund and Schapire 1997) on discounted bounded
-losses, which track the best expert of the recent past rather than of the
-whole past: a switch takes about memory_s * ln(learning_rate * loss gap),
-whatever the size of the errors.  Horizon frames not yet scored borrow the
-losses of the nearest scored ones (early in a body the long horizons follow
-the short); before anything is scored the model is published alone.  Numpy
-only.
+interval being sample_interval_s, the time between two scores of a frame.
+A gap that lasts drives the worse expert's weight down by exp(-learning_rate
+* gap) per score, to a floor of about share / 3, so a body's published
+forecast comes within that share of its best expert however correlated the
+experts are (fixed share's regret against the best expert, and against the
+best sequence of experts, is bounded); the share brings an expert back from
+the floor within about ln(3 / share) / (learning_rate * gap) scores of its
+being best again.  (Hedge on a discounted mean of the losses, the rule before, held
+the worse of two experts whose loss gap g persists at 1 / (1 + exp(rate *
+g)) for as long as it persisted: docs/studies/blend.md.)  Horizon frames not
+yet scored borrow the weights of the nearest scored ones (early in a body
+the long horizons follow the short); before anything is scored the model is
+published alone.  Numpy only.
 """
 
 from dataclasses import dataclass
@@ -55,8 +61,8 @@ class BlendConfig:
     """How each body's experts are scored and weighted (see the module docstring)."""
 
     # Chosen on the validation split with bench/bench_blend.py (docs/studies/blend.md).
-    learning_rate: float = 4.0        # eta on the recent loss (error / experts' mean error)
-    memory_s: float = 0.5             # time constant of each expert's recent loss
+    learning_rate: float = 1.0        # eta per score on the loss (error / experts' mean error)
+    memory_s: float = 1.0             # time constant of the weights' share (fixed share)
     sample_interval_s: float = 0.1    # a forecast is kept for scoring at most this often
 
     def __post_init__(self):
@@ -146,26 +152,25 @@ class ExpertBlend:
         self.model_m = np.zeros((capacity, output_frames, num_joints, 3), np.float32)
         self.last_m = np.zeros((capacity, num_joints, 3), np.float32)
         self.velocity_mps = np.zeros((capacity, num_joints, 3), np.float32)
-        self.loss = np.zeros((len(EXPERTS), output_frames))  # recent loss per expert, frame
         self.updates = np.zeros(output_frames, dtype=np.int64)  # scores per horizon frame
         self.scored = 0          # observed frames that scored a forecast
-        self._rate = 1.0 - math.exp(-config.sample_interval_s / config.memory_s)
+        self.share = 1.0 - math.exp(-config.sample_interval_s / config.memory_s)
         self._last_kept_ns: Optional[int] = None
-        self._default = np.zeros((len(EXPERTS), output_frames), np.float32)
+        self._default = np.zeros((len(EXPERTS), output_frames))
         self._default[0] = 1.0
+        self.w = self._default.copy()  # (E, K) weights of the scored frames
 
     def weights(self) -> np.ndarray:
         """Return the experts' weights per horizon frame, (E, K); each column sums to 1."""
+        return self._weights().astype(np.float32)
+
+    def _weights(self) -> np.ndarray:
         seen = np.flatnonzero(self.updates)
-        if not len(seen):
-            return self._default.copy()
-        loss = self.loss
-        if len(seen) < loss.shape[1]:
-            k = np.arange(loss.shape[1])
-            loss = np.stack([np.interp(k, seen, row[seen]) for row in loss])
-        logits = -self.config.learning_rate * loss
-        w = np.exp(logits - logits.max(axis=0))
-        return (w / w.sum(axis=0)).astype(np.float32)
+        if not len(seen) or len(seen) == self.w.shape[1]:
+            return self.w.copy()
+        k = np.arange(self.w.shape[1])
+        w = np.stack([np.interp(k, seen, row[seen]) for row in self.w])
+        return w / w.sum(axis=0)
 
     def remember(self, stamp_ns: int, model_m: np.ndarray, last_m: np.ndarray,
                  velocity_mps: np.ndarray) -> bool:
@@ -210,8 +215,10 @@ class ExpertBlend:
         norms = np.sqrt(np.einsum('enjc,enjc->enj', diffs, diffs))
         error = (norms @ joints) / joints.sum()  # (E, n) metres, over the observed joints
         loss = error / np.maximum(error.mean(axis=0), 1e-9)  # (E, n) in [0, E]
+        if not self.updates[k].all():  # a frame's first score starts from what it borrowed
+            self.w[:, k] = self._weights()[:, k]
         self.updates[k] += 1
-        rate = np.maximum(self._rate, 1.0 / self.updates[k])  # the plain mean at first
-        self.loss[:, k] += rate * (loss - self.loss[:, k])
+        w = self.w[:, k] * np.exp(-self.config.learning_rate * (loss - loss.min(axis=0)))
+        self.w[:, k] = (1.0 - self.share) * w / w.sum(axis=0) + self.share / len(EXPERTS)
         self.scored += 1
         return len(live)

@@ -119,11 +119,12 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         'weighted per horizon by their own recent errors (weights in the forecast: '
         'blend_experts, blend_weights); false: the model alone'),
     'blend_learning_rate': ParameterSpec(
-        4.0, 'blend: weights proportional to exp(-this * recent loss), the loss an '
-        "expert's error over the experts' mean error at that horizon; 0 = equal weights",
-        low=0.0, high=100.0),
+        1.0, "blend: each score multiplies an expert's weight by exp(-this * loss), the "
+        "loss its error over the experts' mean error at that horizon (fixed share); "
+        '0 = equal weights', low=0.0, high=100.0),
     'blend_memory_s': ParameterSpec(
-        0.5, "blend: time constant of each expert's recent error, s", low=0.05, high=60.0),
+        1.0, 'blend: time constant of the share each expert keeps (1 - exp(-0.1 s / '
+        'this) of the weight shared out per score), s', low=0.05, high=60.0),
     'max_bodies': ParameterSpec(
         10, 'bodies tracked at once; beyond it a new body replaces one not yet established '
         'or idle (docs/node_input.md, Limits)', low=1, high=100),
