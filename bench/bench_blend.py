@@ -207,6 +207,7 @@ def score(streams, recordings: Sequence[Recording], blend: BlendConfig, ks: Sequ
         counts += n
         per[rec.name] = {name: (sums[name] / np.maximum(n, 1)).round(2).tolist()
                          for name in SERIES}
+        per[rec.name]['forecasts_scored'] = n.astype(int).tolist()
         weights[rec.name] = list(zip((np.array(s['stamp_ns']) - rec.stamps_ns[0]) / NS_PER_S,
                                      w))
     means = {name: (total[name] / np.maximum(counts, 1)).round(2).tolist() for name in SERIES}
@@ -216,14 +217,17 @@ def score(streams, recordings: Sequence[Recording], blend: BlendConfig, ks: Sequ
 
 def per_body(per: Dict[str, Dict[str, List[float]]], tolerance: float = 1.05) -> Dict:
     """Return each body's blend over its better simple forecast per horizon, and the worst."""
-    ratios = {name: (np.array(p['blend']) / np.maximum(np.minimum(
-        p['zero_velocity'], p['constant_velocity']), 1e-9)).round(4).tolist()
-        for name, p in per.items()}
-    worst = max(ratios, key=lambda name: max(ratios[name]), default=None)
+    ratios = {}
+    for name, p in per.items():
+        best = np.minimum(p['zero_velocity'], p['constant_velocity'])
+        ratios[name] = [round(float(b / s), 4) if n else None
+                        for b, s, n in zip(p['blend'], best, p['forecasts_scored'])]
+    worst = {name: max(r for r in rs if r is not None) for name, rs in ratios.items()
+             if any(r is not None for r in rs)}
+    name = max(worst, key=worst.get, default=None)
     return {'blend_over_best_simple': ratios,
-            'worst': None if worst is None else [worst, max(ratios[worst])],
-            f'bodies_over_{tolerance:g}': sorted(n for n, r in ratios.items()
-                                                 if max(r) > tolerance)}
+            'worst': None if name is None else [name, worst[name]],
+            f'bodies_over_{tolerance:g}': sorted(n for n, w in worst.items() if w > tolerance)}
 
 
 def verdict(means: Dict[str, List[float]]) -> Dict[str, List[float]]:
@@ -291,10 +295,12 @@ def main(argv=None) -> int:
                             f'{len(recs)} recordings)', out['mean_mm'], HORIZONS_MS)
                 body = out['per_body']
                 over = body['bodies_over_1.05']
-                print(f'per body: worst blend / better simple {body["worst"][1]:.3f} '
-                      f'({body["worst"][0]}); {len(over)} of {len(body["blend_over_best_simple"])}'
-                      f' bodies over 1.05 at some horizon' + (f': {", ".join(over)}' if over
-                                                              else ''))
+                if body['worst'] is not None:
+                    bodies = len(body['blend_over_best_simple'])
+                    print(f'per body: worst blend / better simple {body["worst"][1]:.3f} '
+                          f'({body["worst"][0]}); {len(over)} of {bodies}'
+                          f' bodies over 1.05 at some horizon'
+                          + (f': {", ".join(over)}' if over else ''))
                 if args.weights_clip in weights:
                     rows = weights[args.weights_clip][::15]
                     run['weights_clip'] = {

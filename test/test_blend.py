@@ -190,4 +190,3 @@ def test_a_reset_restarts_the_bodys_blend(loaded):
     # A gap longer than max_gap_s resets the body: the model alone again.
     after = _feed_walk(predictor, 0.5, start_s=4.0)
     np.testing.assert_array_equal(after[0][1].blend.weights[0], 1.0)
-

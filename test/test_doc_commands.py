@@ -148,6 +148,8 @@ class Rewriter:
                 token = str(self.checkpoint)
             elif flag == '--data':
                 token = str(self.h36m_root if 'h36m' in argv else self.cmu_root)
+            elif flag == '--kinect':
+                token = str(FIXTURES / 'kinect_v2' / 'laban')
             elif flag == '--test-subjects':
                 if token == argv[argv.index('--test-subjects') + 1]:
                     token = SPLITS['test_subjects'][0]
