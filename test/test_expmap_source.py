@@ -14,7 +14,6 @@
 
 """The exp-map benchmark's train files as an opt-in source, and the proof of their exclusion."""
 
-import os
 from pathlib import Path
 import shutil
 from types import SimpleNamespace
@@ -24,17 +23,10 @@ from motionte_ros.data import copies
 from motionte_ros.data.dataset import build_dataset, DataConfig, EXPMAP_SUBJECT
 import numpy as np
 import pytest
+from test_data_windows import _shared_data_root
 
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
 HEADER = '"Subject","Trial #","Motion Description","framerate","Frames 60fps","Status"\n'
-
-
-def _shared_data_root():
-    root = Path(os.environ.get('MOTIONTE_DATA')
-                or Path(__file__).resolve().parents[1].parent / 'shared' / 'data')
-    if not (root / 'cmu' / 'INDEX.tsv').is_file():
-        pytest.skip(f'shared CMU data not found under {root}')
-    return root
 
 
 def _write_list(path, rows):

@@ -175,3 +175,20 @@ def test_main_writes_json_and_table(tmp_path, capsys):
                        str(tmp_path / 'short.pt'), '--quiet']) == 0
     short = checkpoint.load(tmp_path / 'short.pt')
     assert short.input_frames == 10 and short.model.input_frames == 10
+
+
+def test_every_training_config_loads_with_its_data_and_augmentation():
+    # A recipe a doc points at must stay readable: every field known, its data a DataConfig,
+    # its tracker augmentation a TrackerDegradation.
+    from motionte_ros.config import load_yaml
+    from motionte_ros.data.dataset import DataConfig
+    from motionte_ros.data.tracker_degradation import TrackerDegradation
+    paths = sorted((Path(__file__).resolve().parents[1] / 'config').glob('train_*.yaml'))
+    assert any(p.name == 'train_h_te_tracker.yaml' for p in paths)
+    for path in paths:
+        config = load_yaml(train.TrainConfig, path)
+        data = from_dict(DataConfig, config.data, where=f'{path.name} data')
+        assert data.input_frames == config.model_config.get('input_frames', data.input_frames)
+        if config.augment_tracker_fraction > 0:
+            from_dict(TrackerDegradation, config.augment_tracker, where=path.name)
+            assert train._tracker_augmentation(config) is not None
