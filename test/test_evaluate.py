@@ -148,17 +148,22 @@ def test_everyday_set_holds_other_trials_and_the_split_slowed_down(tmp_path):
         evaluate.everyday_windows(ds, 'train', (0.5,))
 
 
-def test_evaluate_command_scores_the_everyday_set_of_a_split(tmp_path, capsys):
-    from motionte_ros.training import train
+def train_tiny_velocity_model(path: Path) -> Path:
+    """Train a tiny H-TE (5 -> 10 frames, velocity residual) for one epoch into `path`."""
     from motionte_ros.config import from_dict
+    from motionte_ros.training import train
     from motionte_ros.training.tiny import tiny_train_config
-    fixtures = Path(__file__).resolve().parent / 'fixtures'
     model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
              'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
              'velocity_residual': True, 'input_frames': 5, 'output_frames': 10}
-    ckpt = tmp_path / 'm.pt'
     train.run(from_dict(train.TrainConfig, tiny_train_config(
-        ckpt, model_config=model, epochs=1, classifier_epochs=0)), progress=False)
+        path, model_config=model, epochs=1, classifier_epochs=0)), progress=False)
+    return path
+
+
+def test_evaluate_command_scores_the_everyday_set_of_a_split(tmp_path, capsys):
+    fixtures = Path(__file__).resolve().parent / 'fixtures'
+    ckpt = train_tiny_velocity_model(tmp_path / 'm.pt')
     config = tmp_path / 'eval.yaml'
     config.write_text(
         f'data: {{data_root: "{fixtures}", cache_dir: "{tmp_path / "cache"}", '

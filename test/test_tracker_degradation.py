@@ -219,15 +219,8 @@ def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path
 
 
 def test_evaluate_command_scores_the_tracker_set(tmp_path, capsys):
-    from motionte_ros.config import from_dict
-    from motionte_ros.training import train
-    from motionte_ros.training.tiny import tiny_train_config
-    model = {'joint_units': 4, 'limb_units': 8, 'node_units': 8, 'body_units': 16,
-             'bottleneck_units': 8, 'upper_units': 16, 'init': 'xavier', 'residual': True,
-             'velocity_residual': True, 'input_frames': 5, 'output_frames': 10}
-    ckpt = tmp_path / 'm.pt'
-    train.run(from_dict(train.TrainConfig, tiny_train_config(
-        ckpt, model_config=model, epochs=1, classifier_epochs=0)), progress=False)
+    from test_evaluate import train_tiny_velocity_model
+    ckpt = train_tiny_velocity_model(tmp_path / 'm.pt')
     config = tmp_path / 'eval.yaml'
     config.write_text(
         f'data: {{data_root: "{FIXTURES}", cache_dir: "{tmp_path / "cache"}", '
