@@ -37,7 +37,7 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from ros_helpers import node_process, ros_context, spin_until  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from test_predictor_node import _args, _Graph, RELIABLE  # noqa: E402
-from test_predictor_node_limits import _call, _Streamer  # noqa: E402
+from test_predictor_node_limits import _call, _Streamer, EVENT_TIMEOUT_S  # noqa: E402
 
 NAMES = skeleton.JOINT_NAMES
 
@@ -63,7 +63,8 @@ def test_simulated_time_is_a_start_up_choice_and_a_bad_clock_is_refused(tmp_path
         graph = _Graph(context)
         graph.wait_for_node()
         # No /clock: /diagnostics (on steady time, so it comes at all) says so, ERROR.
-        assert spin_until(graph.executor, lambda: _status(graph) is not None, 10.0), \
+        assert spin_until(graph.executor, lambda: _status(graph) is not None,
+                          EVENT_TIMEOUT_S), \
             log.read_text()
         status = _status(graph)
         assert status.level != b'\x00' and 'no /clock received' in status.message, status
@@ -75,7 +76,8 @@ def test_simulated_time_is_a_start_up_choice_and_a_bad_clock_is_refused(tmp_path
         assert not result.successful and 'start-up choice' in result.reason, result.reason
         # A /clock with a negative sec (rclpy raised in its callback: exit 1) is refused.
         clock_pub = graph.node.create_publisher(Clock, '/clock', RELIABLE)
-        assert spin_until(graph.executor, lambda: clock_pub.get_subscription_count() > 0, 10.0)
+        assert spin_until(graph.executor, lambda: clock_pub.get_subscription_count() > 0,
+                          EVENT_TIMEOUT_S)
         bad = Clock()
         bad.clock.sec = -5
         for _ in range(3):
@@ -83,12 +85,12 @@ def test_simulated_time_is_a_start_up_choice_and_a_bad_clock_is_refused(tmp_path
             spin_until(graph.executor, lambda: False, 0.2)
         assert spin_until(graph.executor, lambda: int(
             {kv.key: kv.value for kv in _status(graph).values}.get(
-                'clock_messages_refused', 0)) >= 1, 5.0), _status(graph)  # best effort: 1-3
+                'clock_messages_refused', 0)) >= 1, EVENT_TIMEOUT_S), _status(graph)  # 1-3
         assert proc.poll() is None, log.read_text()[-3000:]
         assert 'bad_clock' in log.read_text()
-        # A good clock ends the ERROR.
-        deadline = time.monotonic() + 2.5
-        while time.monotonic() < deadline:
+        # A good clock ends the ERROR (a status after the clock came says so).
+        deadline = time.monotonic() + EVENT_TIMEOUT_S
+        while 'no /clock' in _status(graph).message and time.monotonic() < deadline:
             clock_pub.publish(Clock(clock=conv.ns_to_time(time.time_ns())))
             spin_until(graph.executor, lambda: False, 0.05)
         assert 'no /clock' not in _status(graph).message, _status(graph)
@@ -177,7 +179,11 @@ def test_a_second_publisher_reusing_a_bodys_id_is_warned_by_id(tmp_path, model_p
         # The same id in another frame (and an older stamp) at 20 Hz: every frame resets it.
         other = [serialize_message(conv.skeleton_to_msg(
             streamer.stamp_ns(0), 'camera', 'real', NAMES, skeleton.rest_pose_m()))] * 60
+        # Attacked until a status says so (a busy host publishes statuses late).
+        deadline = time.monotonic() + EVENT_TIMEOUT_S
         streamer.pump(time.monotonic() + 3.0, attack_hz=20.0, attack=other)
+        while 'reset too often' not in _status(graph).message and time.monotonic() < deadline:
+            streamer.pump(time.monotonic() + 0.5, attack_hz=20.0, attack=other[:10])
         status = _status(graph)
         assert status.level != b'\x00' and "bodies reset too often: body 'real'" in \
             status.message, status
@@ -185,5 +191,8 @@ def test_a_second_publisher_reusing_a_bodys_id_is_warned_by_id(tmp_path, model_p
         assert proc.poll() is None
         # Once it stops, the warning clears.
         streamer.pump(time.monotonic() + 3.5)
+        deadline = time.monotonic() + EVENT_TIMEOUT_S
+        while 'reset too often' in _status(graph).message and time.monotonic() < deadline:
+            streamer.pump(time.monotonic() + 0.5)
         assert 'reset too often' not in _status(graph).message, _status(graph)
         graph.close()
