@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>motionte_ros</name>
-  <version>0.6.0</version>
+  <version>0.7.0</version>
   <description>
     Human motion forecasting on ROS 2 with the temporal encoders (S-TE, C-TE, H-TE) of
     Buetepage et al., CVPR 2017: forecasts, latent features and action labels from skeleton topics.

@@ -1,10 +1,11 @@
-# H-TE for camera body trackers (a study recipe, not the shipped model): the modern recipe
+# H-TE for camera body trackers, shipped as models/h_te_tracker.pt (the model the predictor
+# loads for a camera tracker's joint_mapping, docs/models.md): the modern recipe
 # (config/train_h_te_modern.yaml) on every CMU source here (AMC, BVH, the DAZ-layout BVH,
 # the DeepMimic retargetings, the exp-map benchmark's train files that are no held-out
 # subject's trial), validation subjects 01, 35 and 94, windows every 4 frames, and half of
-# each batch degraded like a camera tracker (data/tracker_degradation.degrade_windows) with
-# bone lengths scaled by up to 10 %: run B2 of docs/studies/tracker_retrain.md (near zero
-# velocity on tracker input, behind the shipped model on clean motion at short horizons).
+# each batch degraded like a 30 Hz camera tracker (data/tracker_degradation.degrade_windows)
+# with bone lengths scaled by up to 10 %: run A2 of docs/studies/tracker_retrain.md, the
+# rule's pick on the degraded validation group.
 #   motionte train --config config/train_h_te_tracker.yaml --json out/train_h_te_tracker.json
 model: h_te
 recipe: modern
@@ -37,9 +38,9 @@ augment_mirror: true    # left <-> right mirrored windows
 augment_speed_min: 0.33 # each window time-warped to a speed in 0.33-1.5x (slow motion)
 augment_speed_max: 1.5
 augment_tracker_fraction: 0.5  # half of each batch looks like a camera tracker's output:
-augment_tracker:               # TrackerDegradation's defaults (the tracker set's: jitter
-  rate_hz: 0.0                 # 2-16 mm, 5 % lost joints, tilt up to 15 degrees) at the
-                               # source rate: better on 30 Hz input than sampling at 30 Hz
+augment_tracker:               # TrackerDegradation's defaults (30 Hz, jitter 2-16 mm, 5 %
+  jitter_smoothing_s: 0.0      # lost joints, tilt up to 15 degrees) with white jitter: better
+                               # on validation than the slow jitter the tracker set now has
 augment_bone_scale: 0.1        # and its bones 0.9-1.1 times as long
 input_dropout_start: 0.1
 input_dropout_end: 0.3

@@ -28,6 +28,7 @@ from typing import List, Optional
 
 PACKAGE = 'motionte_ros'
 SHIPPED_MODEL_STEMS = ('default', 'h_te_cmu', 'h_te')  # preferred names, in order
+TRACKER_MODEL_STEM = 'h_te_tracker'  # the shipped model for camera body trackers
 
 
 def source_root() -> Optional[Path]:
@@ -64,16 +65,25 @@ def config_file(name: str) -> Path:
     return found
 
 
-def shipped_model() -> Optional[Path]:
-    """Return the shipped checkpoint (models/*.pt of the first share folder with one)."""
+def shipped_model(tracker: bool = False) -> Optional[Path]:
+    """
+    Return the shipped checkpoint (models/*.pt of the first share folder with one).
+
+    tracker: the model for a camera body tracker's input (models/h_te_tracker.pt),
+    where that folder has one; otherwise, and for motion capture, the mocap model
+    (the first of SHIPPED_MODEL_STEMS, else the first other file).
+    """
     for folder in share_dirs():
         found = sorted((folder / 'models').glob('*.pt'))
         if found:
+            named = {p.stem: p for p in found}
+            if tracker and TRACKER_MODEL_STEM in named:
+                return named[TRACKER_MODEL_STEM]
             for stem in SHIPPED_MODEL_STEMS:
-                named = [p for p in found if p.stem == stem]
-                if named:
-                    return named[0]
-            return found[0]
+                if stem in named:
+                    return named[stem]
+            others = [p for p in found if p.stem != TRACKER_MODEL_STEM]
+            return (others or found)[0]
     return None
 
 

@@ -214,8 +214,29 @@ def test_checkpoint_holds_the_class_names_it_was_given(tmp_path):
     assert checkpoint.load(tmp_path / 'm.pt').class_names == ('a', 'b')
 
 
-def test_shipped_model_describes_itself():
-    path = Path(__file__).resolve().parents[1] / 'models' / 'h_te_cmu.pt'
+def test_the_shipped_model_is_chosen_for_the_input(tmp_path, monkeypatch):
+    from motionte_ros import paths
+    models = tmp_path / 'share' / 'motionte_ros' / 'models'
+    models.mkdir(parents=True)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))
+    (models / 'h_te_tracker.pt').write_bytes(b'')
+    assert paths.shipped_model(tracker=True) == models / 'h_te_tracker.pt'
+    assert paths.shipped_model() == models / 'h_te_tracker.pt'   # the only one there
+    (models / 'h_te_cmu.pt').write_bytes(b'')
+    assert paths.shipped_model() == models / 'h_te_cmu.pt'
+    assert paths.shipped_model(tracker=True) == models / 'h_te_tracker.pt'
+    (models / 'h_te_tracker.pt').unlink()
+    assert paths.shipped_model(tracker=True) == models / 'h_te_cmu.pt'   # no tracker model
+    from motionte_ros.ros.predictor_node import default_model_path
+    (models / 'h_te_tracker.pt').write_bytes(b'')
+    assert default_model_path('standard') == models / 'h_te_cmu.pt'
+    assert default_model_path('kinect_v2') == models / 'h_te_tracker.pt'
+    assert default_model_path('azure_kinect') == models / 'h_te_tracker.pt'
+
+
+@pytest.mark.parametrize('name', ['h_te_cmu.pt', 'h_te_tracker.pt'])
+def test_shipped_model_describes_itself(name):
+    path = Path(__file__).resolve().parents[1] / 'models' / name
     if not path.is_file():
         pytest.skip(f'{path} is not there')
     loaded = checkpoint.load(path)

@@ -87,6 +87,15 @@ def test_a_bvh_outside_the_index_takes_its_header_rate_and_says_so(outside):
     assert recording.num_frames == REPEATS * 60   # the T-pose dropped
 
 
+def test_a_camera_trackers_recording_is_forecast_by_the_tracker_model(outside, capsys):
+    kinect = next((FIXTURES.parent / 'kinect_v2' / 'laban').glob('*.csv'))
+    assert demo.check_source(str(kinect), RecordingOptions()) == ('', True)
+    folder, _ = outside
+    assert demo.check_source(str(long_bvh(folder)), RecordingOptions()) == ('', False)
+    assert demo.check_source(None, RecordingOptions()) == ('', False)   # the shipped clip
+    assert 'from the RelativeTime column' in capsys.readouterr().out
+
+
 def test_errors_name_the_option_the_caller_offers(outside, capsys):
     folder, asf = outside
     broken = long_bvh(folder, 'broken.bvh', frame_time='0')

@@ -37,7 +37,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / 'fixtures'
-SHIPPED = 'models/h_te_cmu.pt'
+SHIPPED = ('models/h_te_cmu.pt', 'models/h_te_tracker.pt')  # mocap, camera trackers
 # Sizes that make each experiment seconds long; only keys a config already has change.
 SMALL = {'epochs': 1, 'max_train_steps_per_class': 20, 'dsae_max_clips': 200,
          'sta_windows': 40, 'sta_units': 2, 'gpfa_iterations': 2, 'latent_max_seconds': 3.0,
@@ -54,13 +54,14 @@ SHORTER = {'--repeats': '2', '--duration-s': '4'}
 
 
 def doc_commands():
-    """Return every command of a docs code block that names the shipped model, joined."""
+    """Return every command of a docs code block that names a shipped model, joined."""
     found = []
     for page in [REPO / 'README.md'] + sorted((REPO / 'docs').rglob('*.md')):
         for block in re.findall(r'```[a-z]*\n(.*?)```', page.read_text(), re.S):
             for command in block.replace('\\\n', ' ').splitlines():
                 command = command.split('  #')[0].strip()
-                if SHIPPED in command and re.match(r'(motionte|python|scripts/)', command):
+                shipped = any(model in command for model in SHIPPED)
+                if shipped and re.match(r'(motionte|python|scripts/)', command):
                     found.append((str(page.relative_to(REPO)), command))
     return found
 

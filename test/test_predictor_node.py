@@ -312,6 +312,14 @@ def test_parameters_are_validated_when_set(model_path):
         assert node.predictor.config.uncertainty_samples == 4
         assert not node.predictor.config.adapt_uncertainty
         node.destroy_node()
+        # No model_path: a camera tracker's preset loads the shipped tracker model.
+        from motionte_ros import paths
+        if paths.shipped_model(tracker=True) != paths.shipped_model():
+            node = PredictorNode(context=context, parameter_overrides=[
+                Parameter('joint_mapping', value='kinect_v2')])
+            assert node.checkpoint.path == paths.shipped_model(tracker=True)
+            assert node.checkpoint.path.name == 'h_te_tracker.pt'
+            node.destroy_node()
         # A bad start-up value: the node stays unconfigured with the reason (see
         # test_predictor_lifecycle.py for the same over DDS).
         node = PredictorNode(context=context, parameter_overrides=[

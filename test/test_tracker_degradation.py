@@ -20,7 +20,7 @@ from pathlib import Path
 from motionte_ros.body import skeleton
 from motionte_ros.data import preprocess
 from motionte_ros.data.tracker_degradation import degrade, degrade_windows, DISTAL_JOINTS
-from motionte_ros.data.tracker_degradation import scale_bones, TrackerDegradation
+from motionte_ros.data.tracker_degradation import scale_bones, smooth_noise, TrackerDegradation
 from motionte_ros.training import evaluate
 import numpy as np
 import pytest
@@ -79,6 +79,28 @@ def test_jitter_losses_and_tilt_are_the_measured_tracker_ones():
     assert 0.015 < stale.mean() < 0.035
     distal = [skeleton.JOINT_INDEX[j] for j in DISTAL_JOINTS]
     assert len(distal) == 8
+
+
+def test_jitter_is_as_slow_as_a_kinects_and_white_when_asked():
+    clean = _walk()
+    lossless = {'lost_fraction': 0.0, 'tilt_max_deg': 0.0, 'bone_std_low_m': 0.008,
+                'bone_std_high_m': 0.008}
+    ratios = {}
+    for smoothing_s in (0.0, 0.1):
+        observed, truth = degrade(clean, 60.0, TrackerDegradation(
+            jitter_smoothing_s=smoothing_s, **lossless), seed=3)
+        noise = (observed - truth)[::2]                   # at the 30 Hz samples
+        second = noise[2:] - 2 * noise[1:-1] + noise[:-2]
+        ratios[smoothing_s] = second.std() / noise.std()
+        # The jitter keeps its sigma: bone-length std 8 mm -> about 5.7 mm per axis.
+        torso = noise[:, [skeleton.JOINT_INDEX[j] for j in ('spine3', 'neck')]]
+        assert 0.0045 < torso.std() < 0.007
+    assert abs(ratios[0.0] - np.sqrt(6.0)) < 0.2   # white: var of a second difference = 6
+    # 0.1 s = 3 samples at 30 Hz: the second difference is about 0.14 of the jitter
+    # (Kinect v2's torso: 0.5-0.9 mm at a bone-length std of 2-10 mm).
+    assert 0.05 < ratios[0.1] < 0.25
+    noise = smooth_noise(np.random.default_rng(0), (2000, 40, 3), 3.0)
+    assert abs(noise.std() - 1.0) < 0.02 and noise.shape == (2000, 40, 3)
 
 
 OFF = TrackerDegradation(rate_hz=0.0, bone_std_low_m=0.0, bone_std_high_m=0.0,
@@ -169,18 +191,43 @@ def test_window_jitter_and_losses_are_the_tracker_sets_on_the_input_only():
         degrade_windows(x[:, :1], y, 60.0, config, np.random.default_rng(0))
 
 
+def test_tracker_set_windows_end_on_a_sample_as_the_predictors_do():
+    # 30 Hz at 60 Hz: samples at even frames; 10 observed frames end on frame d + 9.
+    assert evaluate.sample_aligned([2.0, 2.0], 10, 5) == ([1, 1], 6)
+    assert evaluate.sample_aligned([2.0], 9, 4) == ([0], 4)
+    assert evaluate.sample_aligned([1.0, 3.0], 10, 4) == ([0, 0], 6)   # 3 | 9: no drop
+    assert evaluate.sample_aligned([2.0, 3.0], 10, 1) == ([1, 0], 6)   # both periods
+    # A tracker's measured rate (29.99 Hz) counts as 30; 25 Hz at 60 Hz (2.4 frames)
+    # cannot be aligned: every frame kept, the stride too.
+    assert evaluate.sample_aligned([60.0 / 29.99], 10, 4) == ([1], 4)
+    assert evaluate.sample_aligned([2.4], 10, 4) == ([0], 4)
+
+
 def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path):
     from motionte_ros.data.dataset import build_dataset, DataConfig
     ds = build_dataset(DataConfig(data_root=str(FIXTURES), cache_dir=str(tmp_path),
                                   input_frames=10, output_frames=10, stride_frames=5,
                                   val_subjects=('35',), test_subjects=()))
-    windows, names = evaluate.tracker_windows(ds, 'train', FIXTURES / 'kinect_v2' / 'laban',
-                                              TrackerDegradation(), seed=0)
+    windows, names, left_out = evaluate.tracker_windows(
+        ds, 'train', FIXTURES / 'kinect_v2' / 'laban', TrackerDegradation(), seed=0)
+    assert left_out == 0
+    # Windows with joints the tracker only inferred are left out below min_tracked: the
+    # fixture's hands are inferred from its 9th frame on, so every Kinect window has some
+    # (at 0.75, as the default, none has that many).
+    strict, _, untracked = evaluate.tracker_windows(
+        ds, 'train', FIXTURES / 'kinect_v2' / 'laban', TrackerDegradation(), seed=0,
+        min_tracked=1.0)
+    assert untracked == np.sum(windows.labels == 0) > 0 and set(strict.labels) == {1}
+    np.testing.assert_array_equal(strict.gather([0])[0], windows.gather(
+        [np.flatnonzero(windows.labels == 1)[0]])[0])
     assert names == ['kinect_v2', 'degraded train']
     counts = np.bincount(windows.labels, minlength=2)
-    # The Kinect fixture: 61 frames at 30 Hz -> 121 at 60 Hz; 07_03: 60 -> 59 frames.
-    assert counts[0] == len(range(0, 121 - 20 + 1, 5)) and counts[1] == len(
-        range(0, 59 - 20 + 1, 5))
+    # The Kinect fixture: 61 frames at 30 Hz -> 121 at 60 Hz; 07_03: 60 -> 59 frames. Both
+    # 30 Hz: the first frame is dropped so that windows end on a sample (frame 9 + 1 of
+    # the recording: the 6th sample), the stride of 5 frames is rounded up to 6 (3 samples).
+    assert counts[0] == len(range(0, 120 - 20 + 1, 6)) and counts[1] == len(
+        range(0, 58 - 20 + 1, 6))
+    assert set(windows.start_frame % 6) == {0}
     kinect = np.flatnonzero(windows.labels == 0)[0]
     x, y = windows.gather([kinect])
     np.testing.assert_array_equal(windows.frames[10:20], y[0])   # the tracker's own future
@@ -201,7 +248,8 @@ def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path
     train = [r for r in ds.recordings if r.split == 'train']
     observed, truth = degrade(train[0].absolute_positions_m(), 60.0, TrackerDegradation(), 0)
     for i, positions, seen in ((kinect, tracker, tracker), (degraded, truth, observed)):
-        start = int(windows.start_frame[i])
+        start = int(windows.start_frame[i]) + 1   # in the recording, before the drop
+        assert (start + 9) % 2 == 0                # the last observed frame is a sample
         x, y = windows.gather([i])
         roots_in, roots_out = windows.gather_roots([i])
         truth_m, pelvis_m = evaluate.global_truth(y, windows, [i])
@@ -213,7 +261,7 @@ def test_the_tracker_set_holds_kinect_recordings_and_the_degraded_split(tmp_path
                                    + roots_in[0][:, None], seen[start:start + 10], atol=1e-5)
     # The degraded input's pelvis is the tracker's (jittered), not the truth's.
     roots_in, _ = windows.gather_roots([degraded])
-    assert 1e-4 < np.abs(roots_in[0] - truth[:10, 0]).max() < 0.1
+    assert 1e-4 < np.abs(roots_in[0] - truth[1:11, 0]).max() < 0.1
     with pytest.raises(FileNotFoundError, match='kinect_v2/laban'):
         evaluate.tracker_windows(ds, 'train', tmp_path, TrackerDegradation(), 0)
 
@@ -232,8 +280,9 @@ def test_evaluate_command_scores_the_tracker_set(tmp_path, capsys):
     table = capsys.readouterr().out
     assert 'tracker set of the val split, average over groups' in table
     results = json.loads(out.read_text())
-    assert results['windows_per_action'] == {'kinect_v2': 21, 'degraded val': 8}
+    assert results['windows_per_action'] == {'kinect_v2': 17, 'degraded val': 7}  # stride 6
     assert results['config']['tracker'] == {'lost_fraction': 0.1}
+    assert results['untracked_windows_left_out'] == 0
     assert set(results['models']) == {'zero_velocity', 'constant_velocity', 'm'}
     zero = results['models']['zero_velocity']['per_action']['kinect_v2']
     assert 0 < zero['80'] < zero['160']

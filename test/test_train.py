@@ -16,7 +16,7 @@
 
 from pathlib import Path
 
-from motionte_ros.config import from_dict
+from motionte_ros.config import from_dict, to_dict
 from motionte_ros.models import checkpoint
 from motionte_ros.training import train
 from motionte_ros.training.tiny import tiny_train_config
@@ -58,6 +58,24 @@ def test_resume_continues_where_it_stopped(tmp_path):
 def test_resume_without_state_raises(tmp_path):
     with pytest.raises(FileNotFoundError, match='no training state'):
         train.run(_config(tmp_path), resume=True, progress=False)
+
+
+def test_a_fine_tune_starts_from_the_checkpoints_weights(tmp_path):
+    start = train.run(_config(tmp_path / 'a', epochs=2, classifier_epochs=0), progress=False)
+    # A learning rate of 0: the fine-tune's best weights are the start's, exactly.
+    tuned = train.run(_config(tmp_path / 'b', epochs=1, lr=0.0, classifier_epochs=0,
+                              init_checkpoint=str(tmp_path / 'a' / 'm.pt')), progress=False)
+    for name, value in start.model.state_dict().items():
+        assert torch.equal(value, tuned.model.state_dict()[name]), name
+    fresh = train.run(_config(tmp_path / 'c', epochs=1, lr=0.0, classifier_epochs=0),
+                      progress=False)
+    assert not all(torch.equal(v, fresh.model.state_dict()[k])
+                   for k, v in start.model.state_dict().items())
+    other = _config(tmp_path / 'd', init_checkpoint=str(tmp_path / 'a' / 'm.pt'))
+    other = from_dict(train.TrainConfig, {**to_dict(other), 'model_config': {
+        **other.model_config, 'bottleneck_units': 6}})
+    with pytest.raises(ValueError, match=r"h_te in \['bottleneck_units'\]: set model"):
+        train.run(other, progress=False)
 
 
 def test_horizon_weights_fall_with_the_horizon_and_average_one():

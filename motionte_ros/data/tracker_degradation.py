@@ -25,8 +25,13 @@ recording, in this order:
 2. Tracker rate: the motion is sampled at `rate_hz` (linear interpolation)
    and, after 3-4, interpolated back to `fps`, as the predictor interpolates
    a 30 Hz stream; the frames past the last tracker sample are cut.
-3. Jitter: independent Gaussian noise on every joint of every tracker frame.
-   A recording's median bone-length standard deviation is drawn in
+3. Jitter: Gaussian noise on every joint of every tracker frame, smooth in
+   time: white noise low-passed by a Gaussian kernel of `jitter_smoothing_s`
+   (standard deviation) and scaled back to its sigma.  Kinect v2's jitter is
+   slow: on the recordings of ../shared/data/kinect_v2 the torso joints' median
+   second difference at 30 Hz is 0.5-0.9 mm, which white noise of their
+   measured bone-length std would make 10-20 mm (0.1 s of smoothing: about
+   0.5 mm).  A recording's median bone-length standard deviation is drawn in
    [bone_std_low_m, bone_std_high_m] (Kinect v2: 2-16 mm per recording);
    two joints with per-axis noise sigma give a bone-length std of about
    sigma * sqrt(2), so sigma = that std / sqrt(2).  Distal joints (wrists,
@@ -74,14 +79,35 @@ class TrackerDegradation:
     distal_scale: float = 4.0        # jitter of wrists, hands, ankles and feet, x
     lost_fraction: float = 0.05      # joints per frame dropped or inferred
     inferred_scale: float = 3.0      # jitter of an inferred joint, x
+    jitter_smoothing_s: float = 0.1  # the jitter's Gaussian low-pass (std, s); 0 = white
     tilt_max_deg: float = 15.0       # camera tilt about a random horizontal axis, at most
 
     def __post_init__(self):
         """Reject settings that cannot be applied."""
         if not (self.rate_hz >= 0 and 0 <= self.bone_std_low_m <= self.bone_std_high_m
                 and self.distal_scale >= 0 and 0 <= self.lost_fraction <= 1
-                and self.inferred_scale >= 0 and 0 <= self.tilt_max_deg <= 90):
+                and self.inferred_scale >= 0 and 0 <= self.tilt_max_deg <= 90
+                and self.jitter_smoothing_s >= 0):
             raise ValueError(f'invalid tracker degradation {self}')
+
+
+def smooth_noise(rng: np.random.Generator, shape: Tuple[int, ...], smoothing_samples: float
+                 ) -> np.ndarray:
+    """
+    Return unit-variance Gaussian noise of `shape`, low-passed along axis 1.
+
+    White noise convolved with a Gaussian kernel of `smoothing_samples`
+    (standard deviation, in samples), normalised so that every value keeps
+    variance 1; 0 (or under a tenth of a sample) is white noise.
+    """
+    if smoothing_samples < 0.1:
+        return rng.normal(size=shape)
+    half = int(np.ceil(4 * smoothing_samples))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) / smoothing_samples) ** 2)
+    kernel /= np.sqrt(np.sum(kernel ** 2))
+    padded = rng.normal(size=shape[:1] + (shape[1] + 2 * half,) + shape[2:])
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=1)
+    return windows @ kernel  # (shape): each sample the kernel's sum over its neighbours
 
 
 def tilt_matrix(axis_angle_rad: float, tilt_rad: float) -> np.ndarray:
@@ -118,7 +144,8 @@ def degrade(positions_m: np.ndarray, fps: float, config: TrackerDegradation, see
     dropped = lost & (rng.random(tracked.shape[:2]) < 0.5)
     inferred = lost & ~dropped
     scale = np.where(inferred, config.inferred_scale, 1.0) * joint_sigma  # (K, 24)
-    observed = tracked + rng.normal(size=tracked.shape) * scale[..., None]
+    noise = smooth_noise(rng, (1,) + tracked.shape, config.jitter_smoothing_s * rate)[0]
+    observed = tracked + noise * scale[..., None]
     for k in range(1, len(observed)):
         observed[k, dropped[k]] = observed[k - 1, dropped[k]]
     keep = times_s <= tracker_times_s[-1] + 1e-9
@@ -185,7 +212,8 @@ def degrade_windows(inputs: np.ndarray, targets: np.ndarray, fps: float,
     dropped = lost & (rng.random(tracked.shape[:3]) < 0.5)
     inferred = lost & ~dropped
     scale = np.where(inferred, config.inferred_scale, 1.0) * joint_sigma[:, None, :]
-    noise = rng.normal(size=tracked.shape) * scale[..., None]
+    noise = smooth_noise(rng, tracked.shape, config.jitter_smoothing_s * fps / step
+                         ) * scale[..., None]
     observed = tracked + noise - noise[:, :, :1]  # root-relative: the pelvis noise moves all
     for k in range(1, count):
         observed[:, k][dropped[:, k]] = observed[:, k - 1][dropped[:, k]]

@@ -74,7 +74,9 @@ PARAMETERS: Dict[str, ParameterSpec] = {
         True, 'configure and activate at start-up; false: stay unconfigured until a '
         'lifecycle manager (or the launch file) calls ~/change_state'),
     'model_path': _text('', 'checkpoint file (.pt); empty: the shipped model in '
-                        'share/motionte_ros/models, else the source tree models/',
+                        'share/motionte_ros/models (else the source tree models/) for the '
+                        'input: h_te_tracker.pt for a camera preset joint_mapping, '
+                        'h_te_cmu.pt for standard',
                         MAX_PATH_LENGTH),
     'input_topic': _text('skeletons', 'topic of the observed bodies', min_length=1),
     'input_type': _text('skeleton', 'message type of input_topic: skeleton '

@@ -79,9 +79,14 @@ OUTPUT_TOPICS = ('~/forecast', '~/features', '~/action', '~/markers', '/diagnost
                  '/rosout', '/parameter_events')
 
 
-def default_model_path() -> Path:
-    """Return the shipped model: share/motionte_ros/models/*.pt, else the source models/."""
-    found = paths.shipped_model()
+def default_model_path(joint_mapping: str = 'standard') -> Path:
+    """
+    Return the shipped model for the input: share/motionte_ros/models, else the source's.
+
+    A camera tracker's joint_mapping (any but 'standard') takes the tracker model
+    (models/h_te_tracker.pt), 'standard' input the motion capture model.
+    """
+    found = paths.shipped_model(tracker=joint_mapping.strip() != 'standard')
     if found is None:
         raise checkpoint.CheckpointError(
             ' or '.join(str(d / 'models') for d in paths.share_dirs()),
@@ -204,7 +209,8 @@ class PredictorNode(LifecycleNode):
     def _configure(self, p: dict):
         """Load the model and make the predictor and the publishers from parameters `p`."""
         cpu.use_cpu(int(p['num_threads']))
-        path = Path(p['model_path']) if p['model_path'] else default_model_path()
+        path = (Path(p['model_path']) if p['model_path']
+                else default_model_path(p['joint_mapping']))
         self.checkpoint = checkpoint.load(path)
         layers = (p['feature_layer'],) if p['feature_layer'] else ()
         if p['classify'] and self.checkpoint.classifier is None:

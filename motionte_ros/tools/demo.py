@@ -34,7 +34,7 @@ import subprocess
 import sys
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 from motionte_ros import paths
 from motionte_ros.data.readers import RecordingOptions
@@ -290,26 +290,28 @@ def plot_report(report: dict, path: Path, panels: int = 6) -> Path:
     return path
 
 
-def check_source(source: Optional[str], recording: RecordingOptions) -> Optional[str]:
+def check_source(source: Optional[str], recording: RecordingOptions) -> Tuple[str, bool]:
     """
     Read a motion file as the replay will, before any node starts.
 
-    Returns None if it reads (printing its frame rate and where that came
-    from), else the one-line error, naming --fps or --asf where one helps.
-    A rosbag2 folder or no source (the shipped clip) is left to the replay.
+    Returns ('', tracker) if it reads (printing its frame rate and where that
+    came from; tracker: a camera tracker's recording, with per-joint
+    confidence), else (the one-line error, naming --fps or --asf where one
+    helps, False).  A rosbag2 folder or no source (the shipped clip) is left
+    to the replay.
     """
     from motionte_ros.tools import bag
     from motionte_ros.data.readers import describe_rate, read_user_recording
     if recording.asf_path and not Path(recording.asf_path).is_file():
-        return f'--asf {recording.asf_path} not found'
+        return f'--asf {recording.asf_path} not found', False
     if source is None or bag.is_bag(Path(source)):
-        return None
+        return '', False
     try:
         read = read_user_recording(source, recording)
     except (OSError, ValueError) as e:
-        return str(e)
+        return str(e), False
     print(f'{source}: {read.num_frames} frames, {describe_rate(read)}', flush=True)
-    return None
+    return '', read.confidence is not None
 
 
 def main(argv=None) -> int:
@@ -321,7 +323,8 @@ def main(argv=None) -> int:
     parser.add_argument('--duration-s', type=float, default=10.0, help='replay time')
     parser.add_argument('--out-dir', type=Path, default=Path('build') / 'demo')
     parser.add_argument('--model', type=Path, default=None,
-                        help='checkpoint (default: the shipped model)')
+                        help='checkpoint (default: the shipped model for the source: '
+                             'models/h_te_tracker.pt for a camera tracker recording)')
     add_recording_options(parser)
     args = parser.parse_args(argv)
     if args.source and not Path(args.source).exists():
@@ -331,11 +334,12 @@ def main(argv=None) -> int:
         print(f'demo: --model {args.model} not found', file=sys.stderr)
         return 2
     recording = recording_options(args)
-    problem = check_source(args.source, recording)
+    problem, tracker = check_source(args.source, recording)
     if problem:
         print(f'demo: {problem}', file=sys.stderr)
         return 2
-    return run(args.source, args.duration_s, args.out_dir.resolve(), args.model, recording)
+    model = args.model or paths.shipped_model(tracker=tracker)
+    return run(args.source, args.duration_s, args.out_dir.resolve(), model, recording)
 
 
 if __name__ == '__main__':

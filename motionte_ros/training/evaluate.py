@@ -37,7 +37,16 @@ tracker's own later frames; and group 'degraded <split>', every trial of the
 split degraded as a tracker degrades it (data/tracker_degradation.py:
 30 Hz, jitter, dropped and inferred joints, camera tilt; the `tracker`
 fields, seeded with `seed`) and scored against the clean motion in the
-tilted frame.  Root-relative (the normalised windows, as every set) and,
+tilted frame.  A Kinect window whose joint-frames (input and target) the
+tracker tracked under `tracker_min_tracked` of is left out and counted: an
+inferred or lost joint is the tracker's guess (one recording's legs, out of
+view, are inferred 90-98 % of the time), not the body's motion to score a
+forecast against.  Every window of the set ends on a tracker sample, as the
+Predictor's do (it forecasts when a message arrives): each recording's first
+frames are dropped so that window ends fall on samples and the stride is
+rounded up to a whole number of sample periods (`sample_aligned`); a window
+ending between two samples would see half of the next one.  Root-relative
+(the normalised windows, as every set) and,
 like every set, global: for the Kinect group in the reader's frame (the
 sensor taken as level), for the degraded group in the tilted camera's frame,
 whose Z axis is off vertical by the tilt (the learned pelvis trajectory's
@@ -72,6 +81,10 @@ class EvalConfig:
     slow_factors: Tuple[float, ...] = (1.5, 2.0, 3.0)
     # 'tracker' set: fields of data/tracker_degradation.TrackerDegradation.
     tracker: Dict[str, Any] = field(default_factory=dict)
+    # 'tracker' set: a real recording's window is scored only where the tracker tracked
+    # at least this share of its joint-frames (input and target; inferred and lost
+    # joints are its guesses, not the body); 0 = every window.
+    tracker_min_tracked: float = 0.75
     horizons_ms: Tuple[int, ...] = metrics.HORIZONS_MS  # horizons reported, milliseconds
     windows_per_action: int = 500        # at most this many seeded windows per action (0: all)
     seed: int = 0                        # seeds the choice of windows
@@ -290,13 +303,39 @@ def everyday_windows(dataset, split: str, slow_factors: Sequence[float]):
     return windows, names
 
 
-def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed: int):
+def sample_aligned(period_frames: Sequence[float], input_frames: int, stride_frames: int
+                   ) -> Tuple[List[int], int]:
     """
-    Return the tracker set of one split: (WindowSet with roots, group names).
+    Return (frames to drop at each recording's start, stride) so windows end on samples.
+
+    A recording sampled every `period_frames` frames of the dataset's rate
+    (2 for 30 Hz at 60 Hz) has its samples at frames 0, p, 2p, ...; dropping
+    d frames puts the last observed frame of the first window on one, and a
+    stride of whole periods keeps the rest there.  A period within 2 % of a
+    whole number of frames counts as it (a Kinect's measured 29.99 Hz as 30:
+    its samples drift by 0.1 frame over 5 s); one that is not cannot be aligned
+    and its recording keeps every frame.
+    """
+    whole = [int(round(p)) if round(p) >= 1 and abs(p / round(p) - 1.0) < 0.02 else 1
+             for p in period_frames]
+    lcm = int(np.lcm.reduce(np.array(whole + [1], dtype=np.int64)))
+    drop = [(-(input_frames - 1)) % p for p in whole]
+    return drop, -(-stride_frames // lcm) * lcm
+
+
+def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed: int,
+                    min_tracked: float = 0.0):
+    """
+    Return the tracker set of one split: (WindowSet with roots, group names, left out).
+
+    `left_out`: the Kinect windows not scored because the tracker tracked
+    under `min_tracked` of their joint-frames (confidence 1: not inferred or
+    lost), input and target together.
 
     Group 0 'kinect_v2': every Kinect v2 CSV in `kinect_folder` (the
     reader's standard frame, Z up with the sensor taken as level),
-    resampled to the dataset's rate; inputs, targets and both pelvis
+    resampled to the dataset's rate (each window ending on a sample,
+    `sample_aligned`); inputs, targets and both pelvis
     trajectories the tracker's, less the recording's mean pose.  Group 1
     'degraded <split>': each trial of the split through
     tracker_degradation.degrade (seed + trial number), inputs the degraded
@@ -308,23 +347,29 @@ def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed:
     from motionte_ros.data import preprocess
     from motionte_ros.data.readers import read_recording
     from motionte_ros.data.tracker_degradation import degrade
-    from motionte_ros.data.windows import make_window_set
+    from motionte_ros.data.windows import make_window_set, WindowSet
     cfg = dataset.config
     files = sorted(Path(kinect_folder).glob('*.csv'))
     if not files:
         raise FileNotFoundError(f'no Kinect v2 CSV in {kinect_folder} (the tracker set needs '
                                 f'<data root>/{KINECT_FOLDER}, docs/data.md)')
-    inputs, targets, roots, target_roots, means, groups = [], [], [], [], [], []
+    inputs, targets, roots, target_roots, means, groups, periods = [], [], [], [], [], [], []
+    tracked = []   # per recording and frame: the share of joints the tracker tracked
     for path in files:
         recording = read_recording(path)
         normalized, root_m, mean_pose_m = preprocess.normalize(preprocess.resample(
             recording.positions_m, recording.fps, cfg.fps))
+        seen = (np.ones(recording.positions_m.shape[:2]) if recording.confidence is None
+                else (recording.confidence >= 1.0).astype(np.float64))
+        tracked.append(preprocess.resample(seen, recording.fps, cfg.fps)[:len(normalized)]
+                       .mean(axis=1))
         inputs.append(normalized.astype(np.float32))
         targets.append(inputs[-1])
         roots.append(root_m)
         target_roots.append(root_m)
         means.append(mean_pose_m)
         groups.append(0)
+        periods.append(cfg.fps / recording.fps)
     recs = [r for r in dataset.recordings if r.split == split]
     for k, r in enumerate(recs):
         observed, truth = degrade(r.absolute_positions_m(), cfg.fps, degradation, seed + k)
@@ -335,14 +380,27 @@ def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed:
         target_roots.append(truth[:, 0])
         means.append(mean_pose_m)
         groups.append(1)
+        periods.append(cfg.fps / degradation.rate_hz if degradation.rate_hz > 0 else 1.0)
+        tracked.append(np.ones(len(centred)))   # scored against the clean motion
+    drop, stride = sample_aligned(periods, cfg.input_frames, cfg.stride_frames)
+    for parts in (inputs, targets, roots, target_roots, tracked):
+        parts[:] = [part[d:] for part, d in zip(parts, drop)]
     lengths = np.array([len(p) for p in inputs], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     windows = make_window_set(np.concatenate(inputs), offsets, lengths, groups,
                               range(len(inputs)), cfg.input_frames, cfg.output_frames,
-                              cfg.stride_frames, target_frames=np.concatenate(targets),
+                              stride, target_frames=np.concatenate(targets),
                               roots_m=np.concatenate(roots), mean_poses_m=np.stack(means),
                               target_roots_m=np.concatenate(target_roots))
-    return windows, ['kinect_v2', f'degraded {split}']
+    share = np.concatenate(tracked)
+    span = windows.input_frames + windows.output_frames
+    first = windows.recording_offsets[windows.recording_index] + windows.start_frame
+    keep = np.array([share[f:f + span].mean() >= min_tracked for f in first], dtype=bool)
+    kept = WindowSet(windows.frames, windows.recording_offsets, windows.recording_index[keep],
+                     windows.start_frame[keep], windows.labels[keep], windows.input_frames,
+                     windows.output_frames, windows.recording_lengths, windows.target_frames,
+                     windows.roots_m, windows.mean_poses_m, windows.target_roots_m)
+    return kept, ['kinect_v2', f'degraded {split}'], int(np.sum(~keep))
 
 
 def load_eval_windows(config: EvalConfig, progress: bool = False):
@@ -363,13 +421,15 @@ def load_eval_windows(config: EvalConfig, progress: bool = False):
     if config.eval_set == 'tracker':
         from motionte_ros.data.tracker_degradation import TrackerDegradation
         degradation = from_dict(TrackerDegradation, config.tracker, where='tracker')
-        windows, names = tracker_windows(ds, config.split,
-                                         resolve_data_root(data_config) / KINECT_FOLDER,
-                                         degradation, config.seed)
-    else:
-        windows, names = everyday_windows(ds, config.split, config.slow_factors)
     scored = {'data_root': str(resolve_data_root(data_config)),
               'subjects': ds.subjects_by_split()[config.split]}
+    if config.eval_set == 'tracker':
+        windows, names, left_out = tracker_windows(
+            ds, config.split, resolve_data_root(data_config) / KINECT_FOLDER, degradation,
+            config.seed, config.tracker_min_tracked)
+        scored['untracked_windows_left_out'] = left_out
+    else:
+        windows, names = everyday_windows(ds, config.split, config.slow_factors)
     return windows, float(data_config.fps), ds.fingerprint, names, scored
 
 
@@ -463,6 +523,10 @@ def format_table(results: Dict[str, Any]) -> str:
     if results.get('data_root'):
         lines.insert(0, f"{results['config']['split']} subjects {', '.join(results['subjects'])}"
                         f" of {results['data_root']}")
+    if results.get('untracked_windows_left_out'):
+        lines.insert(1, f"{results['untracked_windows_left_out']} Kinect windows left out: "
+                        f"the tracker tracked under {results['config']['tracker_min_tracked']:g}"
+                        ' of their joint-frames (tracker_min_tracked)')
     for name in names:
         avg = results['models'][name]['average']
         lines.append(f'{name:<{width}}' + ''.join(f'{_at(avg, h):8.1f}' for h in horizons))

@@ -94,6 +94,9 @@ class TrainConfig:
     augment_bone_scale: float = 0.0
     # Weight of output frame t in the loss proportional to t ** -p (mean 1); 0 = uniform.
     loss_horizon_power: float = 0.0
+    # Start from this checkpoint's weights (a fine-tune: its model and model config must
+    # be this run's); '' = a fresh start from `init` in model_config.
+    init_checkpoint: str = ''
     max_train_windows: int = 0           # > 0: a seeded subset of this many training windows
     max_val_windows: int = 2000          # seeded subset of validation windows scored per epoch
     time_budget_s: float = 0.0           # > 0: stop after the epoch that passes this time
@@ -352,6 +355,19 @@ def _accuracy(clf, feats, labels, device) -> float:
     return float((pred == labels).float().mean())
 
 
+def _load_initial_weights(model: torch.nn.Module, config: TrainConfig) -> None:
+    """Copy `config.init_checkpoint`'s weights into `model` (a fine-tune's start)."""
+    start = checkpoint.load(config.init_checkpoint)
+    built = checkpoint.plain(registry.config_dict(model))  # tuples as lists, as files hold
+    changed = sorted(k for k in set(built) | set(start.model_config)
+                     if k != 'input_dropout' and built.get(k) != start.model_config.get(k))
+    if start.model_name != config.model or changed:
+        raise ValueError(f'init_checkpoint {config.init_checkpoint} holds a {start.model_name} '
+                         f"that differs from this run's {config.model} in "
+                         f'{changed or "the model name"}: set model and model_config to its')
+    model.load_state_dict(start.model.state_dict())
+
+
 def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
     """Train `config.model`; keep the best checkpoint; return the best model and history."""
     cpu.use_cpu(config.num_threads)
@@ -371,6 +387,8 @@ def run(config: TrainConfig, resume: bool = False, progress: bool = True) -> Tra
     val_batches = list(val.batches()) if rank == 0 else []  # gathered once, scored per epoch
     model = registry.build(config.model, {**config.model_config,
                                           'input_dropout': config.input_dropout_end})
+    if config.init_checkpoint and not resume:
+        _load_initial_weights(model, config)
     model.to(device)
     optimizer = make_optimizer(config, model)
     output = Path(config.output)
