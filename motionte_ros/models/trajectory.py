@@ -130,18 +130,20 @@ def features(config: TrajectoryConfig, roots_m: np.ndarray, relative_m: np.ndarr
     roots_m = np.asarray(roots_m, dtype=np.float64)[:, -config.input_frames:]
     relative_m = np.asarray(relative_m, dtype=np.float64)[:, -config.input_frames:]
     heading = window_heading(relative_m, config.heading_frames)  # (B,)
-    frame_heading = heading_rad(lateral_axis(relative_m))        # (B, T)
+    # All lags at once, on the frames they read only (the node runs this per forecast).
+    lags = np.array(config.lags)
+    back = -1 - lags                                               # (L,) frame indices
+    frame_heading = heading_rad(lateral_axis(relative_m[:, np.r_[back, -1]]))  # (B, L + 1)
     last = roots_m[:, -1]
-    parts = []
-    for lag in config.lags:
-        moved = rotate_z(last - roots_m[:, -1 - lag], -heading) / lag  # (B, 3) per frame
-        turned = wrap_rad(frame_heading[:, -1] - frame_heading[:, -1 - lag]) / lag
-        parts += [moved, turned[:, None]]
+    moved = rotate_z(last[:, None] - roots_m[:, back], -heading[:, None]) / lags[:, None]
+    turned = wrap_rad(frame_heading[:, -1:] - frame_heading[:, :-1]) / lags  # (B, L)
+    # Per lag: its move (3) per frame, then its heading change per frame.
+    parts = [np.concatenate([moved, turned[..., None]], axis=2).reshape(len(last), -1)]
     if config.pose:
-        facing = rotate_z(relative_m, -heading[:, None, None])
         lag = max(config.lags)
+        facing = rotate_z(relative_m[:, [-1 - lag, -1]], -heading[:, None, None])
         pose = np.concatenate([facing[:, -1].reshape(len(last), -1),
-                               (facing[:, -1] - facing[:, -1 - lag]).reshape(len(last), -1)
+                               (facing[:, -1] - facing[:, 0]).reshape(len(last), -1)
                                / lag], axis=1)
         if config.gate_pose:
             speed = np.hypot(*(last - roots_m[:, -1 - lag])[:, :2].T) / lag  # m per frame
