@@ -32,6 +32,7 @@ experiment; they do not enter the running mean.
 """
 
 from collections import Counter, deque, OrderedDict
+import dataclasses
 from dataclasses import dataclass
 import math
 import time
@@ -298,6 +299,7 @@ class Predictor:
                               else None)
         self.counts: Counter = Counter()
         self.last_inference_s = 0.0
+        self._pending = None  # the last forecast()'s outputs and what finish() reads
         self._check_model()
 
     def _check_trajectory(self, model: trajectory.TrajectoryModel) -> np.ndarray:
@@ -593,10 +595,29 @@ class Predictor:
         """
         Forecast every due body (new data, window ready), or only those of `body_ids`.
 
-        With `score` the blend then scores the frames that arrived
-        (score_observations); a caller that publishes first passes False and
-        calls score_observations after publishing.
+        forecast() and finish(): the outputs complete.  With `score` the blend
+        then scores the frames that arrived (score_observations).  A caller
+        that publishes the forecasts first calls forecast(), publishes, then
+        finish() and score_observations().
         """
+        self.forecast(now_ns, body_ids)
+        outputs = self.finish()
+        if score:
+            self.score_observations(body_ids)
+        return outputs
+
+    def forecast(self, now_ns: int, body_ids: Optional[Sequence[str]] = None
+                 ) -> List[BodyOutput]:
+        """
+        Forecast the due bodies as step() does; their features and labels come from finish().
+
+        The outputs hold the forecasts, their uncertainty and blend; their
+        features are empty and action_probabilities and action None.  Call
+        finish() before the next add_frame or forecast: the classifier reads
+        each body's state as it is now.
+        """
+        if self._pending is not None:
+            raise RuntimeError('Predictor.forecast: finish() the last forecast first')
         if body_ids is None:
             candidates = list(self._bodies.items())
         else:
@@ -604,8 +625,6 @@ class Predictor:
                           if b in self._bodies]
         due = [(b, body) for b, body in candidates if self._due(body)]
         if not due:
-            if score:
-                self.score_observations([b for b, _ in candidates])
             return []
         bodies = [body for _, body in due]
         x, mean_m, roots_m, padded, valid = self._windows(bodies)
@@ -630,11 +649,6 @@ class Predictor:
             forecast, spread = forecast[keep], None if spread is None else spread[keep]
             feats = {name: values[keep] for name, values in feats.items()}
         self.counts['forecasts'] += len(due)
-        probs = None
-        if self.config.classify:
-            probs = self._classify(bodies, self._classifier_features(
-                bodies, x, mean_m, valid, feats[self.checkpoint.classifier_feature]))
-        actions = self._actions(bodies, probs)
         # (B, K, 24, 3) metres in each body's frame, in float32 like the message
         relative = forecast + mean_m[:, None]  # about the root
         future_roots, turned = trajectory.forecast_roots(
@@ -647,34 +661,50 @@ class Predictor:
             spread = np.sqrt(spread ** 2 + self._root_sigma_m ** 2)  # the pelvis's own added
         scales = self._adapt_uncertainty(bodies, positions, spread)  # the model's forecast
         positions, blends = self._blend(bodies, positions, x, mean_m, roots_m, valid)
-        features = {name: feats[name].numpy().astype(np.float32)
-                    for name in self.config.feature_layers}
         outputs = []
         for i, (body_id, body) in enumerate(due):
             outputs.append(BodyOutput(
                 body_id=body_id, stamp_ns=body.last_stamp_ns, frame_id=body.frame_id,
                 frame_period_ns=self.frame_period_ns, forecast_m=positions[i],
                 uncertainty_m=None if spread is None else spread[i] * scales[i][:, None, None],
-                features={name: values[i] for name, values in features.items()},
-                action_probabilities=None if probs is None else probs[i].astype(np.float32),
+                features={}, action_probabilities=None,
                 observed_m=body.observed_m.copy(), padded=bool(padded[i]),
-                action=actions[i], uncertainty_scale=None if spread is None else scales[i],
-                blend=blends[i]))
+                uncertainty_scale=None if spread is None else scales[i], blend=blends[i]))
             body.dirty = False
             body.last_forecast_stamp_ns = body.last_stamp_ns
-        if score:
-            self.score_observations([b for b, _ in candidates])
+        self._pending = (outputs, bodies, x, mean_m, valid, feats)
         return outputs
+
+    def finish(self) -> List[BodyOutput]:
+        """Return the last forecast()'s outputs with their features, probabilities and labels."""
+        if self._pending is None:
+            return []
+        outputs, bodies, x, mean_m, valid, feats = self._pending
+        self._pending = None
+        probs = None
+        if self.config.classify:
+            probs = self._classify(bodies, self._classifier_features(
+                bodies, x, mean_m, valid, feats[self.checkpoint.classifier_feature]))
+        actions = self._actions(bodies, probs)
+        features = {name: feats[name].numpy().astype(np.float32)
+                    for name in self.config.feature_layers}
+        return [dataclasses.replace(
+            out, features={name: values[i] for name, values in features.items()},
+            action_probabilities=None if probs is None else probs[i].astype(np.float32),
+            action=actions[i]) for i, out in enumerate(outputs)]
 
     def score_observations(self, body_ids: Optional[Sequence[str]] = None) -> int:
         """Score the frames that arrived against each body's kept forecasts (blend); count them."""
         scored = 0
         for body_id in self._bodies if body_ids is None else body_ids:
             body = self._bodies.get(body_id)
-            while body is not None and body.unscored:
+            if body is None or not body.unscored:
+                continue
+            while body.unscored:
                 stamp_ns, pose_m, valid = body.unscored.popleft()
                 body.blend.observe(stamp_ns, pose_m, valid)
                 scored += 1
+            body.blend.weights()  # the next forecast's, made now: after publishing
         return scored
 
     def _blend(self, bodies: Sequence[_Body], model_m: np.ndarray, x: np.ndarray,

@@ -472,9 +472,8 @@ class PredictorNode(LifecycleNode):
                       for frame in self._frames_of(queued)]
             touched = self._ingest_all(self._to_fixed_frame(frames))
             if touched and self._params['infer_on_input']:
-                outputs = self.predictor.step(self._now_ns(), touched, score=False)
-                self._publish_forecasts(outputs)
-                published.extend(outputs)
+                self._publish_forecasts(self.predictor.forecast(self._now_ns(), touched))
+                published.extend(self.predictor.finish())  # features and labels
             msgs = self._take_queued(MAX_DRAIN - taken)
             taken += len(msgs)
         self.predictor.score_observations()  # the blend's scoring, after publishing
@@ -652,8 +651,8 @@ class PredictorNode(LifecycleNode):
                 self._publish_forecasts(outputs)
                 self._publish_side_outputs(outputs)
         if not self._params['infer_on_input']:
-            outputs = self.predictor.step(self._now_ns(), score=False)
-            self._publish_forecasts(outputs)
+            self._publish_forecasts(self.predictor.forecast(self._now_ns()))
+            outputs = self.predictor.finish()  # features and labels
             self.predictor.score_observations()
             self._publish_side_outputs(outputs)
         # Markers are drawn here, off the input path (about 0.3 ms a body), only
