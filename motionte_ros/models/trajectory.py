@@ -91,12 +91,15 @@ def heading_rad(lateral: np.ndarray) -> np.ndarray:
 
 def rotate_z(vectors: np.ndarray, angle_rad: np.ndarray) -> np.ndarray:
     """Turn vectors (..., 3) or (..., 2) about Z by angle_rad, broadcast over the leading axes."""
-    c, s = np.cos(angle_rad)[..., None], np.sin(angle_rad)[..., None]
-    x, y = vectors[..., 0:1], vectors[..., 1:2]
-    turned = np.concatenate([c * x - s * y, s * x + c * y], axis=-1)
-    if vectors.shape[-1] == 2:
-        return turned
-    return np.concatenate([turned, vectors[..., 2:]], axis=-1)
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    x, y = vectors[..., 0], vectors[..., 1]
+    first = c * x - s * y
+    # Written into one array: two concatenations cost more than the rotation (node, per forecast).
+    turned = np.empty(first.shape + vectors.shape[-1:], np.result_type(first, vectors[..., 2:]))
+    turned[..., 0] = first
+    turned[..., 1] = s * x + c * y
+    turned[..., 2:] = vectors[..., 2:]
+    return turned
 
 
 def held(roots_m: np.ndarray, output_frames: int) -> np.ndarray:

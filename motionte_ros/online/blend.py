@@ -88,7 +88,7 @@ def simple_forecasts(window_m: np.ndarray, valid: np.ndarray, lag: int,
     last + velocity * t (`expert_forecasts`).
     """
     last = window_m[:, -1]
-    lag = int(np.clip(lag, 1, window_m.shape[1] - 1))
+    lag = min(max(int(lag), 1), window_m.shape[1] - 1)
     velocity = (last - window_m[:, -1 - lag]) / (lag * period_s)
     both = valid[:, -1] & valid[:, -1 - lag]
     velocity = np.where(both[..., None], velocity, velocity[:, :1])

@@ -681,6 +681,10 @@ class Predictor:
             return []
         outputs, bodies, x, mean_m, valid, feats = self._pending
         self._pending = None
+        for body, out in zip(bodies, outputs):  # kept to score the experts (blend)
+            if out.blend is not None:
+                body.blend.remember(out.stamp_ns, out.blend.model_m, out.blend.last_m,
+                                    out.blend.velocity_mps)
         probs = None
         if self.config.classify:
             probs = self._classify(bodies, self._classifier_features(
@@ -715,19 +719,18 @@ class Predictor:
 
         The model's forecasts model_m are blended with zero and constant
         velocity of the windows x (B, T, 24, 3) (less mean_m, about roots_m),
-        by each body's weights; each body keeps the three to score them.
+        by each body's weights; finish() keeps the three to score them.
         """
         if not self.config.blend:
             return model_m, [None] * len(bodies)
         window_m = x + mean_m[:, None] + roots_m[:, :, None]
         last_m, velocity_mps = simple_forecasts(window_m, valid, self._root_lag, self._period_s)
         weights = []
-        for body, forecast_m, last, velocity in zip(bodies, model_m, last_m, velocity_mps):
+        for body in bodies:
             if body.blend is None:
                 body.blend = ExpertBlend(self.config.expert_blend, self.output_frames,
                                          self.frame_period_ns, _J)
             weights.append(body.blend.weights())
-            body.blend.remember(body.last_stamp_ns, forecast_m, last, velocity)
         weights = np.stack(weights)
         outputs = [BlendOutput(w, m, last, v)
                    for w, m, last, v in zip(weights, model_m, last_m, velocity_mps)]
