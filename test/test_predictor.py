@@ -301,6 +301,41 @@ def test_features_actions_and_uncertainty(loaded):
     np.testing.assert_allclose(out.forecast_m, _direct(loaded.model, window), atol=1e-5)
 
 
+def test_forecast_then_finish_gives_steps_outputs_with_labels_after_the_forecast(loaded):
+    # Two bodies, every frame forecast and scored (the blend) as the node does it:
+    # forecast(), publish, finish(), score_observations().
+    stamps = _grid_ns(160)
+    config = PredictorConfig(feature_layers=('bottleneck',), classify=True,
+                             forecast_interval_s=1.0 / FPS)
+    stepped, split = Predictor(loaded, config), Predictor(loaded, config)
+    for i, stamp in enumerate(stamps):
+        for predictor in (stepped, split):
+            for seed, body in enumerate(('a', 'b')):
+                _feed(predictor, _motion([(stamp - T0_NS) / 1e9], seed=seed), [stamp], body=body)
+        expected = stepped.step(int(stamp))
+        forecasts = split.forecast(int(stamp))
+        if forecasts:  # a batch waits for its finish()
+            with pytest.raises(RuntimeError, match='finish'):
+                split.forecast(int(stamp))
+        assert all(out.features == {} and out.action is None
+                   and out.action_probabilities is None for out in forecasts)
+        outputs = split.finish()
+        assert split.finish() == []
+        split.score_observations()
+        assert [out.body_id for out in outputs] == [out.body_id for out in expected]
+        for got, want, early in zip(outputs, expected, forecasts):
+            assert got.forecast_m is early.forecast_m  # the one published, completed
+            np.testing.assert_array_equal(got.forecast_m, want.forecast_m)
+            np.testing.assert_array_equal(got.blend.weights, want.blend.weights)
+            np.testing.assert_array_equal(got.features['bottleneck'],
+                                          want.features['bottleneck'])
+            np.testing.assert_array_equal(got.action_probabilities, want.action_probabilities)
+            assert (got.action.label, got.action.confidence) == (want.action.label,
+                                                                 want.action.confidence)
+            np.testing.assert_array_equal(got.action.probabilities, want.action.probabilities)
+    assert expected and expected[0].blend.weights[1:].max() > 0  # the experts were scored
+
+
 def test_published_uncertainty_is_the_stored_calibration_applied_to_the_input(loaded):
     from motionte_ros.models import uncertainty
     stamps = _grid_ns(100)

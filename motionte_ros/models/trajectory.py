@@ -136,7 +136,8 @@ def features(config: TrajectoryConfig, roots_m: np.ndarray, relative_m: np.ndarr
     # All lags at once, on the frames they read only (the node runs this per forecast).
     lags = np.array(config.lags)
     back = -1 - lags                                               # (L,) frame indices
-    frame_heading = heading_rad(lateral_axis(relative_m[:, np.r_[back, -1]]))  # (B, L + 1)
+    read = [-1 - lag for lag in config.lags] + [-1]                # back, then the last
+    frame_heading = heading_rad(lateral_axis(relative_m[:, read]))  # (B, L + 1)
     last = roots_m[:, -1]
     moved = rotate_z(last[:, None] - roots_m[:, back], -heading[:, None]) / lags[:, None]
     turned = wrap_rad(frame_heading[:, -1:] - frame_heading[:, :-1]) / lags  # (B, L)

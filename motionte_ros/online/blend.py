@@ -159,17 +159,25 @@ class ExpertBlend:
         self._default = np.zeros((len(EXPERTS), output_frames))
         self._default[0] = 1.0
         self.w = self._default.copy()  # (E, K) weights of the scored frames
-        self._published: Optional[np.ndarray] = None  # weights() until the next observe
+        # Made once per score, and kept until the next: _weights() and weights(); never
+        # written to.  (A score's caller can make them then: Predictor.score_observations,
+        # after publishing.)
+        self._filled: Optional[np.ndarray] = None
+        self._published: Optional[np.ndarray] = None
 
     def weights(self) -> np.ndarray:
         """Return the experts' weights per horizon frame, (E, K); each column sums to 1."""
-        # Made once per score (a score's caller can make it then: Predictor.score_observations,
-        # after publishing); the array is never written to.
         if self._published is None:
             self._published = self._weights().astype(np.float32)
         return self._published
 
     def _weights(self) -> np.ndarray:
+        if self._filled is None:
+            self._filled = self._filled_weights()
+        return self._filled
+
+    def _filled_weights(self) -> np.ndarray:
+        """Return the weights (E, K), unscored frames' borrowed from the nearest scored ones."""
         seen = np.flatnonzero(self.updates)
         if not len(seen) or len(seen) == self.w.shape[1]:
             return self.w.copy()
@@ -222,7 +230,7 @@ class ExpertBlend:
         loss = error / np.maximum(error.mean(axis=0), 1e-9)  # (E, n) in [0, E]
         if not self.updates[k].all():  # a frame's first score starts from what it borrowed
             self.w[:, k] = self._weights()[:, k]
-        self._published = None
+        self._filled = self._published = None
         self.updates[k] += 1
         w = self.w[:, k] * np.exp(-self.config.learning_rate * (loss - loss.min(axis=0)))
         self.w[:, k] = (1.0 - self.share) * w / w.sum(axis=0) + self.share / len(EXPERTS)

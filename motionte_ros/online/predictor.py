@@ -595,10 +595,10 @@ class Predictor:
         """
         Forecast every due body (new data, window ready), or only those of `body_ids`.
 
-        forecast() and finish(): the outputs complete.  With `score` the blend
-        then scores the frames that arrived (score_observations).  A caller
-        that publishes the forecasts first calls forecast(), publishes, then
-        finish() and score_observations().
+        forecast() then finish(): complete outputs.  With `score` the blend then
+        scores the frames that arrived (score_observations).  A caller that
+        publishes the forecasts first (the node) calls forecast(), publishes,
+        then calls finish() and score_observations().
         """
         self.forecast(now_ns, body_ids)
         outputs = self.finish()
