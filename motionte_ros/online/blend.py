@@ -88,7 +88,7 @@ def simple_forecasts(window_m: np.ndarray, valid: np.ndarray, lag: int,
     last + velocity * t (`expert_forecasts`).
     """
     last = window_m[:, -1]
-    lag = int(np.clip(lag, 1, window_m.shape[1] - 1))
+    lag = min(max(int(lag), 1), window_m.shape[1] - 1)
     velocity = (last - window_m[:, -1 - lag]) / (lag * period_s)
     both = valid[:, -1] & valid[:, -1 - lag]
     velocity = np.where(both[..., None], velocity, velocity[:, :1])
@@ -159,12 +159,25 @@ class ExpertBlend:
         self._default = np.zeros((len(EXPERTS), output_frames))
         self._default[0] = 1.0
         self.w = self._default.copy()  # (E, K) weights of the scored frames
+        # Made once per score, and kept until the next: _weights() and weights(); never
+        # written to.  (A score's caller can make them then: Predictor.score_observations,
+        # after publishing.)
+        self._filled: Optional[np.ndarray] = None
+        self._published: Optional[np.ndarray] = None
 
     def weights(self) -> np.ndarray:
         """Return the experts' weights per horizon frame, (E, K); each column sums to 1."""
-        return self._weights().astype(np.float32)
+        if self._published is None:
+            self._published = self._weights().astype(np.float32)
+        return self._published
 
     def _weights(self) -> np.ndarray:
+        if self._filled is None:
+            self._filled = self._filled_weights()
+        return self._filled
+
+    def _filled_weights(self) -> np.ndarray:
+        """Return the weights (E, K), unscored frames' borrowed from the nearest scored ones."""
         seen = np.flatnonzero(self.updates)
         if not len(seen) or len(seen) == self.w.shape[1]:
             return self.w.copy()
@@ -217,6 +230,7 @@ class ExpertBlend:
         loss = error / np.maximum(error.mean(axis=0), 1e-9)  # (E, n) in [0, E]
         if not self.updates[k].all():  # a frame's first score starts from what it borrowed
             self.w[:, k] = self._weights()[:, k]
+        self._filled = self._published = None
         self.updates[k] += 1
         w = self.w[:, k] * np.exp(-self.config.learning_rate * (loss - loss.min(axis=0)))
         self.w[:, k] = (1.0 - self.share) * w / w.sum(axis=0) + self.share / len(EXPERTS)
