@@ -17,6 +17,8 @@
 import os
 from pathlib import Path
 import pickle
+import subprocess
+import sys
 import time
 
 from motionte_ros.body import skeleton
@@ -257,6 +259,26 @@ def test_shipped_model_describes_itself(name):
     assert path.stat().st_size < 20 * 1024 * 1024
     x = torch.zeros(1, 10, skeleton.NUM_JOINTS, 3)
     assert loaded.model(x).shape == (1, 100, skeleton.NUM_JOINTS, 3)
+
+
+def test_loading_keeps_torch_compiler_out_of_memory(tmp_path):
+    # The shape check builds each model on the meta device; an op whose meta kernel is
+    # torch's Python reference imports torch._dynamo (sympy, triton): 180 MB the node kept.
+    _save(tmp_path / 'tiny.pt')
+    shipped = sorted((Path(__file__).resolve().parents[1] / 'models').glob('*.pt'))
+    code = ('import sys, torch\n'
+            'from motionte_ros.models import checkpoint, registry\n'
+            'for path in sys.argv[1:]:\n'
+            '    checkpoint.load(path)\n'
+            'for name in registry.MODELS:\n'
+            '    with torch.device("meta"):\n'
+            '        registry.build(name, {})\n'
+            'print(sorted(m for m in sys.modules if m.startswith(("torch._dynamo", "sympy"))))')
+    done = subprocess.run([sys.executable, '-c', code, str(tmp_path / 'tiny.pt')]
+                          + [str(p) for p in shipped], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == '[]'
 
 
 def test_tiny_checkpoint_fixture_is_a_trained_h_te(tiny_checkpoint):

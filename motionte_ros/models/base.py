@@ -248,7 +248,7 @@ class TemporalEncoder(nn.Module):
             raise ValueError('velocity_damping_frames must be positive')
         if head.velocity_residual and input_frames < 2:
             raise ValueError('velocity_residual needs at least 2 input frames')
-        steps = torch.arange(1, output_frames + 1, dtype=torch.float32)
+        steps = torch.arange(1, output_frames + 1, dtype=torch.float32, device='cpu')
         tau = head.velocity_damping_frames
         self.velocity_gain = (nn.Parameter(
             (tau * (1.0 - torch.exp(-steps / tau))).view(-1, 1, 1).repeat(1, num_joints, 1))

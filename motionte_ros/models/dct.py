@@ -29,9 +29,13 @@ def dct_matrix(n: int, dtype: torch.dtype = torch.float32) -> torch.Tensor:
     """Return the orthonormal DCT-II matrix (n, n): coefficients = D @ signal."""
     if not (n > 0):
         raise ValueError(f'DCT length must be positive, got {n}')
-    k = torch.arange(n, dtype=torch.float64).unsqueeze(1)  # (n, 1) frequency
-    i = torch.arange(n, dtype=torch.float64).unsqueeze(0)  # (1, n) time
-    weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64)
+    # On the CPU even inside a `torch.device('meta')` block (checkpoint.load's shape
+    # check): torch's meta cos is written in Python and imports torch._dynamo, sympy
+    # and triton, 180 MB of resident memory the node then keeps.
+    cpu = torch.device('cpu')
+    k = torch.arange(n, dtype=torch.float64, device=cpu).unsqueeze(1)  # (n, 1) frequency
+    i = torch.arange(n, dtype=torch.float64, device=cpu).unsqueeze(0)  # (1, n) time
+    weight = torch.full((n, 1), math.sqrt(2.0 / n), dtype=torch.float64, device=cpu)
     weight[0] = math.sqrt(1.0 / n)
     return (weight * torch.cos(math.pi * (i + 0.5) * k / n)).to(dtype)
 

@@ -94,8 +94,9 @@ class SiMLPe(nn.Module):
         with torch.no_grad():
             self.fc_out.weight.mul_(1e-3)  # start as the zero-velocity baseline
             self.fc_out.bias.zero_()
-            rows = torch.clamp(torch.arange(t_out), max=t_in - 1)
-            self.time_map.weight.copy_(torch.eye(t_in)[rows])  # (T_out, T_in) truncation
+            rows = torch.clamp(torch.arange(t_out, device='cpu'), max=t_in - 1)  # on the CPU,
+            eye = torch.eye(t_in, device='cpu')  # as models/dct.py says why
+            self.time_map.weight.copy_(eye[rows])  # (T_out, T_in) truncation
             self.time_map.bias.zero_()
 
     def check_input(self, x: torch.Tensor) -> None:
