@@ -28,6 +28,7 @@ from other frames (`target_frames`: a degraded input, the clean truth) can
 have their own target roots (`target_roots_m`, default `roots_m`).
 """
 
+import copy
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
@@ -101,6 +102,15 @@ class WindowSet:
     def __len__(self) -> int:
         """Return the number of window pairs."""
         return int(self.recording_index.size)
+
+    def subset(self, keep: np.ndarray) -> 'WindowSet':
+        """Return the windows `keep` selects (a boolean mask or indices), on the same frames."""
+        kept = copy.copy(self)
+        kept.recording_index = self.recording_index[keep]
+        kept.start_frame = self.start_frame[keep]
+        kept.labels = self.labels[keep]
+        kept._inputs = kept._targets = None
+        return kept
 
     def _gather(self, indices, offset: int, length: int, source=None) -> np.ndarray:
         source = self.frames if source is None else source

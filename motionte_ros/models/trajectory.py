@@ -135,11 +135,10 @@ def features(config: TrajectoryConfig, roots_m: np.ndarray, relative_m: np.ndarr
     heading = window_heading(relative_m, config.heading_frames)  # (B,)
     # All lags at once, on the frames they read only (the node runs this per forecast).
     lags = np.array(config.lags)
-    back = -1 - lags                                               # (L,) frame indices
-    read = [-1 - lag for lag in config.lags] + [-1]                # back, then the last
+    read = [-1 - lag for lag in config.lags] + [-1]                # each lag's frame, the last
     frame_heading = heading_rad(lateral_axis(relative_m[:, read]))  # (B, L + 1)
     last = roots_m[:, -1]
-    moved = rotate_z(last[:, None] - roots_m[:, back], -heading[:, None]) / lags[:, None]
+    moved = rotate_z(last[:, None] - roots_m[:, read[:-1]], -heading[:, None]) / lags[:, None]
     turned = wrap_rad(frame_heading[:, -1:] - frame_heading[:, :-1]) / lags  # (B, L)
     # Per lag: its move (3) per frame, then its heading change per frame.
     parts = [np.concatenate([moved, turned[..., None]], axis=2).reshape(len(last), -1)]

@@ -347,7 +347,7 @@ def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed:
     from motionte_ros.data import preprocess
     from motionte_ros.data.readers import read_recording
     from motionte_ros.data.tracker_degradation import degrade
-    from motionte_ros.data.windows import make_window_set, WindowSet
+    from motionte_ros.data.windows import make_window_set
     cfg = dataset.config
     files = sorted(Path(kinect_folder).glob('*.csv'))
     if not files:
@@ -396,11 +396,7 @@ def tracker_windows(dataset, split: str, kinect_folder: Path, degradation, seed:
     span = windows.input_frames + windows.output_frames
     first = windows.recording_offsets[windows.recording_index] + windows.start_frame
     keep = np.array([share[f:f + span].mean() >= min_tracked for f in first], dtype=bool)
-    kept = WindowSet(windows.frames, windows.recording_offsets, windows.recording_index[keep],
-                     windows.start_frame[keep], windows.labels[keep], windows.input_frames,
-                     windows.output_frames, windows.recording_lengths, windows.target_frames,
-                     windows.roots_m, windows.mean_poses_m, windows.target_roots_m)
-    return kept, ['kinect_v2', f'degraded {split}'], int(np.sum(~keep))
+    return windows.subset(keep), ['kinect_v2', f'degraded {split}'], int(np.sum(~keep))
 
 
 def load_eval_windows(config: EvalConfig, progress: bool = False):
